@@ -120,7 +120,9 @@ class StateResidual:
 
 @dataclass(frozen=True)
 class PointResidual:
-    """Offset of a named point from a fixed ``target`` [3] or from another named point."""
+    """Offset of a named point from a fixed ``target`` [3], from another named point, or (both
+    given) from the other point plus ``target``: ``p − q − target`` keeps the segment ``q → p``
+    equal to the vector ``target``, in direction and length."""
 
     point: str
     target: np.ndarray | None = None
@@ -128,15 +130,15 @@ class PointResidual:
     axes: tuple[int, ...] = (0, 1, 2)
 
     def __post_init__(self) -> None:
-        if (self.target is None) == (self.other is None):
-            raise ValueError("give exactly one of target= or other=")
+        if self.target is None and self.other is None:
+            raise ValueError("give target=, other= or both")
 
     def __call__(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
         p, J = traj.point(self.point)
         if self.other is not None:
             q, Jq = traj.point(self.other)
             p, J = p - q, J - Jq
-        else:
+        if self.target is not None:
             p = p - self.target
         ax = list(self.axes)
         return p[:, ax], J[:, ax]

@@ -57,6 +57,7 @@ COSTS = {
                                 alpha=1e-2, ramp="quadratic", final_weight=3.0),
     "point_target": L1L2Cost(PointResidual("ee", target=np.array([0.2, 0.1, 0.0])), l1=0.7),
     "point_point": L1L2Cost(PointResidual("ee", other="obj", axes=(0, 1)), ramp="linear"),
+    "point_offset": L1L2Cost(PointResidual("ee", other="obj", target=np.array([0.1, 0.0, 0.2]))),
     "torch": L1L2Cost(TorchResidual(lambda x: torch.tanh(x[:, :2] * x[:, 2:3]),
                                     np.array([0.1, -0.1])), l1=0.3),
     "action": ActionCost(np.array([0.1, 0.4])),
@@ -111,3 +112,8 @@ def test_sum_and_ramps():
     np.testing.assert_allclose(ramp_weights("linear", 4), [0.25, 0.5, 0.75, 1.0])
     with pytest.raises(ValueError, match="unknown ramp"):
         ramp_weights("cubic", 4)
+
+
+def test_point_residual_needs_a_target_or_another_point():
+    with pytest.raises(ValueError, match="target=, other= or both"):
+        PointResidual("ee")

@@ -21,7 +21,7 @@ from common.costs import (
     StateResidual,
     SumCost,
 )
-from common.envs.tasks import JointSuccess, JointTerm, PointSuccess, PointTerm
+from common.envs.tasks import JointSuccess, JointTerm, OffsetTerm, PointSuccess, Term
 from common.trajectory import Trajectory
 
 L1, L2, ALPHA = 1.0, 10.0, 1e-5
@@ -49,19 +49,24 @@ class WindowedCost:
                              w[:, None, None] * e.lux)
 
 
-def term_cost(term: PointTerm | JointTerm, markers: Mapping[str, np.ndarray],
+def term_cost(term: Term, markers: Mapping[str, np.ndarray],
               joint_index: Mapping[str, int]) -> Cost:
     """One term as an (unweighted) l1+l2 cost."""
     if isinstance(term, JointTerm):
         residual = StateResidual((joint_index[term.joint],), np.array([term.goal]))
         return L1L2Cost(residual, l1=L1, l2=L2, alpha=ALPHA, final_weight=term.final)
-    residual = (PointResidual(term.point, other=term.marker) if term.moving
-                else PointResidual(term.point, target=markers[term.marker]))
-    cost = L1L2Cost(residual, l1=L1, l2=L2, alpha=ALPHA, final_weight=term.final)
+    if isinstance(term, OffsetTerm):
+        segment = markers[term.marker] - markers[term.marker_base]
+        cost = L1L2Cost(PointResidual(term.point, target=segment, other=term.base),
+                        l1=L1, l2=L2, alpha=ALPHA)
+    else:
+        residual = (PointResidual(term.point, other=term.marker) if term.moving
+                    else PointResidual(term.point, target=markers[term.marker]))
+        cost = L1L2Cost(residual, l1=L1, l2=L2, alpha=ALPHA, final_weight=term.final)
     return cost if term.window == (0.0, 1.0) else WindowedCost(cost, term.window)
 
 
-def build_cost(terms: tuple[PointTerm | JointTerm, ...], markers: Mapping[str, np.ndarray],
+def build_cost(terms: tuple[Term, ...], markers: Mapping[str, np.ndarray],
                joint_index: Mapping[str, int], action_weight: float = ACTION_WEIGHT) -> Cost:
     """The weighted sum of ``terms`` plus the action penalty."""
     costs = [term_cost(t, markers, joint_index) for t in terms]

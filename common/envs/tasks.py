@@ -8,7 +8,9 @@ experiments run there). Objects start at rest at their joints' zero in every con
 
 Costs are sums of terms over the classes of :mod:`common.costs`: a *point term* pulls a named
 point (a site that moves with the robot or an object) to a *marker* (a fixed site of the task,
-located per condition), a *joint term* pulls an object's joint to a goal value. A term may act
+located per condition), a *joint term* pulls an object's joint to a goal value, an *offset
+term* holds the segment between two robot points parallel and equal to the one between two
+markers (the peg along the slot's axis). A term may act
 in a time window only (a via point the arm should pass first). Proxy tasks (reach, push, peg)
 have a single cost, so their ``"sparse"`` cost is their ``"shaped"`` one; test tasks (button,
 pull) have a sparse cost that only sees the object's joint.
@@ -66,6 +68,25 @@ class JointTerm:
 
 
 @dataclass(frozen=True)
+class OffsetTerm:
+    """l1+l2 penalty on ``(point − base) − (marker − marker_base)`` over ``window``: the segment
+    between two points that move with the robot should equal the segment between two markers,
+    in direction and length (peg: the peg held along the slot's axis, so that it cannot enter
+    tilted and wedge)."""
+
+    point: str
+    base: str
+    marker: str
+    marker_base: str
+    weight: float = 1.0
+    window: tuple[float, float] = (0.0, 1.0)
+
+
+Term = PointTerm | JointTerm | OffsetTerm
+"""One term of a task's cost."""
+
+
+@dataclass(frozen=True)
 class PointSuccess:
     """Success if ``‖point − marker‖ < tol`` at the episode's last state."""
 
@@ -106,15 +127,15 @@ class TaskSpec:
     object_joints: tuple[str, ...]
     points: tuple[str, ...]
     placements: tuple[Placement, ...]
-    shaped: tuple[PointTerm | JointTerm, ...]
-    sparse: tuple[PointTerm | JointTerm, ...] | None
+    shaped: tuple[Term, ...]
+    sparse: tuple[Term, ...] | None
     success: PointSuccess | JointSuccess
 
     @property
     def is_test(self) -> bool:
         return self.name in TEST_TASKS
 
-    def terms(self, kind: str) -> tuple[PointTerm | JointTerm, ...]:
+    def terms(self, kind: str) -> tuple[Term, ...]:
         """The terms of the ``"shaped"`` or ``"sparse"`` cost."""
         if kind not in COST_KINDS:
             raise ValueError(f"unknown cost kind {kind!r}; choose one of {COST_KINDS}")
@@ -154,7 +175,8 @@ TASKS: dict[str, TaskSpec] = {
         (PointTerm("peg_tip", "pre_tip", 1.0, (0.0, 0.35)),
          PointTerm("ee", "pre_ee", 0.3, (0.0, 0.35)),
          PointTerm("peg_tip", "slot_bottom", 1.0, (0.35, 1.0)),
-         PointTerm("ee", "slot_mouth", 1.0, (0.35, 1.0))), None,
+         PointTerm("ee", "slot_mouth", 1.0, (0.35, 1.0)),
+         OffsetTerm("peg_tip", "ee", "slot_bottom", "slot_mouth", 2.0, (0.35, 1.0))), None,
         PointSuccess("peg_tip", "slot_bottom", 0.03),
     ),
     "button": TaskSpec(

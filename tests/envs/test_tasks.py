@@ -14,6 +14,7 @@ from common.envs.controllers import (
     random_pose_pd_controller,
     scripted_controller,
 )
+from common.envs.tasks import OffsetTerm
 
 TEST_PAIRS = [p for p in PAIRS if p[1] in ("button", "pull")]
 EXPLORATION = {"noise": noise_controller, "pd_random_pose": random_pose_pd_controller}
@@ -40,6 +41,21 @@ def test_scripted_controller_solves_the_task(pair):
     env = make_env(*pair)
     wins = [env.success(env.rollout(c, scripted_controller(env, c))) for c in range(8)]
     assert sum(wins) >= SCRIPTED_FLOOR[pair], f"scripted successes per condition: {wins}"
+
+
+@pytest.mark.parametrize("robot", ["arm3", "arm4"])
+def test_peg_offset_term_vanishes_with_the_peg_inserted_along_the_slot(robot):
+    """The offset term compares ``peg_tip − ee`` with ``slot_bottom − slot_mouth``: zero (up to
+    the slot's play) where the scripted controller has inserted the peg, large at the start."""
+    env = make_env(robot, "peg")
+    (term,) = [t for t in env.task_spec.shaped if isinstance(t, OffsetTerm)]
+    for c in (0, 7):
+        traj = env.rollout(c, scripted_controller(env, c))
+        assert env.success(traj)
+        segment = env.marker(term.marker, c) - env.marker(term.marker_base, c)
+        offset = traj.point(term.point)[0] - traj.point(term.base)[0] - segment
+        assert np.linalg.norm(offset[-1]) < 0.02
+        assert np.linalg.norm(offset[0]) > 0.05
 
 
 def test_tendon_state_is_tendon_lengths_and_velocities_only():
