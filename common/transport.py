@@ -202,7 +202,7 @@ class Keys:
     ifs/<run>/ack/<role>/<robot>                 Ack                 put to the sender
     ifs/<run>/latest/weights/<source>/<target>   EmbeddingWeights    queryable (late joiners)
     ifs/<run>/latest/pairing/<source>/<target>   Pairing             queryable (late joiners)
-    ifs/<run>/alive/<role>/<robot>               (none)              liveliness token
+    ifs/<run>/alive/<role>/<robot>/<instance>    (none)              liveliness token
     ===========================================  ==================  =======================
     """
 
@@ -249,16 +249,18 @@ class Keys:
         """Queryable answering the current Pairing, for late joiners."""
         return self._key("latest", "pairing", _chunk(source, "source"), _chunk(target, "target"))
 
-    def alive(self, role: str, robot: str) -> str:
-        """Liveliness token of a running (role, robot)."""
-        return self._key("alive", _role(role), _chunk(robot, "robot"))
+    def alive(self, role: str, robot: str, instance: str = ANY) -> str:
+        """Liveliness token of one running process (`instance`: its session's id) of
+        (role, robot); one token per process, so two of the same (role, robot) stay apart."""
+        return self._key("alive", _role(role), _chunk(robot, "robot"),
+                         _chunk(instance, "instance"))
 
-    def parse_alive(self, key: str) -> tuple[str, str] | None:
-        """(role, robot) from a liveliness key of this run, None if it is not one."""
+    def parse_alive(self, key: str) -> tuple[str, str, str] | None:
+        """(role, robot, instance) from a liveliness key of this run, None if it is not one."""
         parts = key.split("/")
-        if len(parts) != 5 or "/".join(parts[:3]) != self._key("alive"):
+        if len(parts) != 6 or "/".join(parts[:3]) != self._key("alive"):
             return None
-        return parts[3], parts[4]
+        return parts[3], parts[4], parts[5]
 
 
 # ----------------------------------------------------------------------------- workers
@@ -333,43 +335,57 @@ class Subscription:
 
 @dataclass(frozen=True)
 class AliveEvent:
-    """A (role, robot) joined (its liveliness token appeared) or left (its session ended)."""
+    """A process of (role, robot) joined (its liveliness token appeared) or left (its session
+    ended); `instance` names the process (its session id), `count` how many processes of
+    (role, robot) are up after the event."""
 
     role: str
     robot: str
     joined: bool
+    instance: str = ""
+    count: int = 0
 
 
 class Presence:
     """The live members of a run, kept current from liveliness tokens (history included, so
-    members already up are reported first). `callback(AliveEvent)` runs on a worker thread.
-    Zenoh merges tokens on one key: two processes of the same (role, robot) are one member
-    until both have left."""
+    members already up are reported first). `callback(AliveEvent)` runs on a worker thread,
+    once per process joining or leaving. A (role, robot) is a member while at least one of its
+    processes is up."""
 
     def __init__(self, keys: Keys, callback: Callable[[AliveEvent], None] | None) -> None:
         self._keys = keys
-        self._members: set[tuple[str, str]] = set()
+        self._instances: dict[tuple[str, str], set[str]] = {}
         self._changed = threading.Condition()
         self._events: queue.Queue = queue.Queue()
         self._worker = _Worker("presence", self._events, callback) if callback else None
 
     def on_sample(self, sample: zenoh.Sample) -> None:
         """Zenoh callback: update the member set, enqueue the event; never raises."""
-        member = self._keys.parse_alive(str(sample.key_expr))
-        if member is None:
+        parsed = self._keys.parse_alive(str(sample.key_expr))
+        if parsed is None:
             return
+        role, robot, instance = parsed
         joined = sample.kind == zenoh.SampleKind.PUT
         with self._changed:
-            (self._members.add if joined else self._members.discard)(member)
+            up = self._instances.setdefault((role, robot), set())
+            (up.add if joined else up.discard)(instance)
+            count = len(up)
+            if not up:
+                del self._instances[(role, robot)]
             self._changed.notify_all()
         if self._worker is not None:
-            self._events.put(AliveEvent(*member, joined=joined))
+            self._events.put(AliveEvent(role, robot, joined, instance, count))
 
     @property
     def members(self) -> frozenset[tuple[str, str]]:
-        """The (role, robot) pairs alive now."""
+        """The (role, robot) pairs with at least one process alive now."""
         with self._changed:
-            return frozenset(self._members)
+            return frozenset(self._instances)
+
+    def count(self, role: str, robot: str) -> int:
+        """How many processes of (role, robot) are alive now."""
+        with self._changed:
+            return len(self._instances.get((role, robot), ()))
 
     def wait_for(
         self, role: str, robot: str = ANY, *, alive: bool = True, timeout: float = 5.0
@@ -378,7 +394,7 @@ class Presence:
         is); True if that happened within `timeout` seconds."""
 
         def present() -> bool:
-            return any(r == role and robot in (ANY, b) for r, b in self._members)
+            return any(r == role and robot in (ANY, b) for r, b in self._instances)
 
         with self._changed:
             return self._changed.wait_for(lambda: present() == alive, timeout)
@@ -524,13 +540,16 @@ class Bus:
     # -- liveliness
 
     def declare_alive(self, role: str, robot: str) -> None:
-        """Announce (role, robot) until this bus closes or the process dies."""
-        self._declare(self.session.liveliness().declare_token(self.keys.alive(role, robot)))
+        """Announce (role, robot) until this bus closes or the process dies; the token's key
+        ends with this session's id, so that a second process of the same (role, robot) is seen
+        joining and leaving on its own."""
+        key = self.keys.alive(role, robot, str(self.session.info.zid()))
+        self._declare(self.session.liveliness().declare_token(key))
 
     def watch_alive(self, callback: Callable[[AliveEvent], None] | None = None) -> Presence:
         """Track the run's members, current ones included; see `Presence`."""
         presence = Presence(self.keys, callback)
-        pattern = self.keys.alive(ANY, ANY)
+        pattern = self.keys.alive(ANY, ANY, ANY)
         sub = self.session.liveliness().declare_subscriber(
             pattern, presence.on_sample, history=True
         )

@@ -173,7 +173,9 @@ class Monitor:
         bus.subscribe(bus.keys.results("*"), wire.Results, self._on_results)
 
     def _on_alive(self, event: AliveEvent) -> None:
-        self.say(f"[{'up' if event.joined else 'down'}] {event.role} {event.robot}")
+        # Say how many are up only when another process of the same (role, robot) is.
+        many = f" ({event.count} processes up)" if event.count != int(event.joined) else ""
+        self.say(f"[{'up' if event.joined else 'down'}] {event.role} {event.robot}{many}")
 
     def _on_progress(self, msg: wire.Progress) -> None:
         self.say(f"[progress] {msg.robot}/{msg.task} {msg.method} iteration "

@@ -3,7 +3,7 @@
 A service is a function ``body(service) -> exit code`` run by :func:`run_service`, which parses
 nothing itself but does everything around the body: logging, SIGINT/SIGTERM turned into a stop
 event, the Zenoh session opened from the flags (and always closed, or the process would never
-exit), the liveliness token ``ifs/<run>/alive/<role>/<robot>`` (declared by the body's
+exit), the liveliness token ``ifs/<run>/alive/<role>/<robot>/<instance>`` (declared by the body's
 ``service.announce()`` once it has subscribed), a log line whenever a peer joins
 or leaves, and a one-line summary of refused messages at the end::
 
@@ -64,8 +64,8 @@ class Service:
 
     def _on_alive(self, event: AliveEvent) -> None:
         if (event.role, event.robot) != (self.role, self.robot):
-            log.info("peer %s %s/%s", "joined" if event.joined else "left", event.role,
-                     event.robot)
+            log.info("peer %s %s/%s (%d up)", "joined" if event.joined else "left", event.role,
+                     event.robot, event.count)
         with self._lock:
             listeners = list(self._listeners)
         for fn in listeners:
@@ -82,7 +82,7 @@ class Service:
         with self._lock:
             self._listeners.append(fn)
         for role, robot in self.presence.members:
-            fn(AliveEvent(role, robot, joined=True))
+            fn(AliveEvent(role, robot, joined=True, count=self.presence.count(role, robot)))
 
     def subscribe(self, key: str, kind: type, handler: Callable[[Any], None]) -> None:
         """Subscribe through the bus, remembering the key for the refusal count."""

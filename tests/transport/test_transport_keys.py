@@ -25,15 +25,16 @@ def test_every_key_lives_under_the_run() -> None:
     assert k.ack("source-agent", "3link") == "ifs/run-7/ack/source-agent/3link"
     assert k.latest_weights("3link", "4link") == "ifs/run-7/latest/weights/3link/4link"
     assert k.latest_pairing("3link", "4link") == "ifs/run-7/latest/pairing/3link/4link"
-    assert k.alive("target-agent", "4link") == "ifs/run-7/alive/target-agent/4link"
+    assert k.alive("target-agent", "4link", "a1b2") == "ifs/run-7/alive/target-agent/4link/a1b2"
+    assert k.alive("target-agent", "4link") == "ifs/run-7/alive/target-agent/4link/*"
     assert k.proxy(ANY, ANY) == "ifs/run-7/proxy/*/*"
 
 
 def test_parse_alive_round_trips_and_ignores_other_keys() -> None:
     k = Keys("r")
-    assert k.parse_alive(k.alive("tool", "viewer")) == ("tool", "viewer")
-    assert k.parse_alive("ifs/other/alive/tool/viewer") is None
-    assert k.parse_alive("ifs/r/alive/tool") is None
+    assert k.parse_alive(k.alive("tool", "viewer", "f00d")) == ("tool", "viewer", "f00d")
+    assert k.parse_alive("ifs/other/alive/tool/viewer/f00d") is None
+    assert k.parse_alive("ifs/r/alive/tool/viewer") is None
 
 
 @pytest.mark.parametrize("bad", ["", "a/b", "a*", "$x", "a#", "a?", "@admin", "x" * 65, "a b"])

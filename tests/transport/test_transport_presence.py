@@ -46,19 +46,44 @@ def test_member_seen_joining_then_leaving_on_sigkill(router, make_bus) -> None:
     assert ("source-agent", "3link") not in presence.members
 
 
+def test_two_processes_of_one_role_and_robot_are_tracked_apart(router, make_bus) -> None:
+    """A second process of the same (role, robot) is seen joining (a source streams to it) and
+    the member stays up until the last of them is gone."""
+    bus = make_bus()
+    seen: queue.Queue = queue.Queue()
+    presence = bus.watch_alive(seen.put)
+    with Child.python(ALIVE_CHILD, router, bus.keys.run_id) as first, \
+            Child.python(ALIVE_CHILD, router, bus.keys.run_id) as second:
+        first.expect("alive")
+        second.expect("alive")
+        joins = [seen.get(timeout=5.0) for _ in range(2)]
+        assert all(e.joined for e in joins)
+        assert len({e.instance for e in joins}) == 2
+        assert presence.count("source-agent", "3link") == 2
+        first.kill()
+        left = seen.get(timeout=5.0)
+        assert (left.joined, left.count) == (False, 1)
+        assert ("source-agent", "3link") in presence.members, first.transcript()
+        second.kill()
+        assert presence.wait_for("source-agent", alive=False, timeout=3.0)
+    assert presence.count("source-agent", "3link") == 0
+
+
 def test_callback_reports_join_and_leave(make_bus) -> None:
     watcher, member = make_bus(), make_bus()
     seen: queue.Queue = queue.Queue()
     presence = watcher.watch_alive(seen.put)
     member.declare_alive("embedding-learner", "3link-4link")
+    instance = str(member.session.info.zid())
     assert presence.wait_for("embedding-learner", "3link-4link", timeout=5.0)
     member.close()
     assert presence.wait_for("embedding-learner", alive=False, timeout=5.0)
     events = [seen.get(timeout=5.0) for _ in range(2)]  # the callback runs on a worker
-    assert [(e.role, e.robot, e.joined) for e in events] == [
-        ("embedding-learner", "3link-4link", True),
-        ("embedding-learner", "3link-4link", False),
+    assert [(e.role, e.robot, e.joined, e.count) for e in events] == [
+        ("embedding-learner", "3link-4link", True, 1),
+        ("embedding-learner", "3link-4link", False, 0),
     ]
+    assert events[0].instance == events[1].instance == instance
 
 
 def _weights(bus, version: int) -> wire.EmbeddingWeights:
