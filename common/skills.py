@@ -10,6 +10,7 @@ per-iteration success and cost). ``policies.npz`` is written last and marks a co
 
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
 import json
@@ -37,15 +38,39 @@ RUN_CODE = (*SKILL_CODE, "common/embedding/*.py", "common/pipeline.py", "common/
             "common/experiment.py")
 
 
+class _DropDocstrings(ast.NodeTransformer):
+    """Removes bare string statements (docstrings, attribute docs): they cannot change a result."""
+
+    def generic_visit(self, node: ast.AST) -> ast.AST:
+        super().generic_visit(node)
+        body = getattr(node, "body", None)
+        if isinstance(body, list) and body and isinstance(body[0], ast.stmt):
+            kept = [b for b in body if not (isinstance(b, ast.Expr)
+                                            and isinstance(b.value, ast.Constant)
+                                            and isinstance(b.value.value, str))]
+            node.body = kept or [ast.Pass()]
+        return node
+
+
+def code_digest(path: Path) -> bytes:
+    """What of a file can change a result: for a Python module its syntax tree without
+    docstrings (comments and layout are not in the tree), for any other file its bytes."""
+    if path.suffix != ".py":
+        return path.read_bytes()
+    tree = _DropDocstrings().visit(ast.parse(path.read_text(encoding="utf-8")))
+    return ast.dump(tree).encode()
+
+
 @functools.cache
 def code_fingerprint(patterns: tuple[str, ...] = SKILL_CODE) -> str:
     """Hash of the models and code files matching ``patterns`` (default: what a skill depends
-    on; ``RUN_CODE``: what a whole transfer run depends on)."""
+    on; ``RUN_CODE``: what a whole transfer run depends on). Docstrings, comments and layout
+    are left out (:func:`code_digest`), so editing them keeps cached skills and runs valid."""
     h = hashlib.sha256()
     for pattern in patterns:
         for path in sorted(_ROOT.glob(pattern)):
             h.update(path.name.encode())
-            h.update(path.read_bytes())
+            h.update(code_digest(path))
     return h.hexdigest()[:16]
 
 

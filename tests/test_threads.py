@@ -2,13 +2,16 @@
 limited the BLAS/OpenMP threads (a thread count changes floating-point results: the committed
 sweeps and the distributed runs rely on one thread per process)."""
 
+import os
 import subprocess
 import sys
 
 import pytest
 
-ENTRY_PACKAGES = ("common.evaluation", "services.source_agent", "services.embedding_learner",
-                  "services.target_agent")
+from common.threads import ONE_THREAD
+
+ENTRY_PACKAGES = ("common.evaluation", "common.trajopt", "services.source_agent",
+                  "services.embedding_learner", "services.target_agent")
 
 
 @pytest.mark.parametrize("package", ENTRY_PACKAGES)
@@ -18,3 +21,33 @@ def test_importing_an_entry_package_loads_no_numerics(package):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]", f"{package} loads {out.stdout.strip()} on import"
 
+
+
+WATCH_NUMPY = """
+import os, runpy, sys
+
+seen = []
+
+class Watch:
+    def find_spec(self, name, path=None, target=None):
+        if name == "numpy" and not seen:
+            seen.append(os.environ.get("OMP_NUM_THREADS"))
+        return None
+
+sys.meta_path.insert(0, Watch())
+sys.argv = ["experiment", "--help"]
+try:
+    runpy.run_module(sys.argv_module, run_name="__main__", alter_sys=True)
+except SystemExit:
+    pass
+print(seen)
+"""
+
+
+@pytest.mark.parametrize("module", ["common.trajopt.experiment"])
+def test_a_command_module_limits_threads_before_numpy_loads(module):
+    env = {k: v for k, v in os.environ.items() if k not in ONE_THREAD}
+    code = WATCH_NUMPY.replace("sys.argv_module", repr(module))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, env=env)
+    assert out.stdout.strip().splitlines()[-1] == "['1']", out.stdout

@@ -14,8 +14,7 @@ count changes floating-point results, and the committed sweeps ran with one thre
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from common.lazy import lazy_exports
 
 _EXPORTS = {
     "Outcome": "execute", "finished_results": "execute", "run_sweep": "execute",
@@ -25,11 +24,5 @@ _EXPORTS = {
     "bootstrap_ci": "stats", "iterations_to": "stats", "summarize": "stats",
 }
 
-
-def __getattr__(name: str) -> Any:
-    if name not in _EXPORTS:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)
-
-
+__getattr__ = lazy_exports(__name__, _EXPORTS)
 __all__ = sorted(_EXPORTS)

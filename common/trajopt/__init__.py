@@ -3,32 +3,25 @@ with a GMM prior, and the KL-constrained iLQG update (Levine & Abbeel 2014; the 
 
 Entry points: :func:`run_ilqg` (a pure function returning policies and per-iteration logs) and
 :class:`ILQG` (stepped one iteration at a time, costs swappable between iterations).
+
+The names below load on first use (:mod:`common.lazy`): ``python -m common.trajopt.experiment``
+imports this package before it limits BLAS/OpenMP threads.
 """
 
-from common.trajopt.algorithm import (
-    ILQG,
-    ILQGConfig,
-    ILQGResult,
-    IterationLog,
-    initial_policy,
-    run_ilqg,
-)
-from common.trajopt.dynamics import DynamicsPriorGMM, LinearDynamics, fit_dynamics
-from common.trajopt.io import (
-    load_checkpoint,
-    load_policies,
-    resume,
-    save_checkpoint,
-    save_policies,
-)
-from common.trajopt.lqr import QuadraticCost, TrajOptError, kl_constrained_update
-from common.trajopt.policy import LinearGaussianPolicy, init_lqr, init_pd
-from common.trajopt.sampling import Env, NonFiniteSampleError
+from __future__ import annotations
 
-__all__ = [
-    "ILQG", "DynamicsPriorGMM", "Env", "ILQGConfig", "ILQGResult", "IterationLog",
-    "LinearDynamics", "LinearGaussianPolicy", "NonFiniteSampleError", "QuadraticCost",
-    "TrajOptError", "fit_dynamics", "init_lqr", "init_pd", "initial_policy",
-    "kl_constrained_update", "load_checkpoint", "load_policies", "resume", "run_ilqg",
-    "save_checkpoint", "save_policies",
-]
+from common.lazy import lazy_exports
+
+_EXPORTS = {
+    "ILQG": "algorithm", "ILQGConfig": "algorithm", "ILQGResult": "algorithm",
+    "IterationLog": "algorithm", "initial_policy": "algorithm", "run_ilqg": "algorithm",
+    "DynamicsPriorGMM": "dynamics", "LinearDynamics": "dynamics", "fit_dynamics": "dynamics",
+    "load_checkpoint": "io", "load_policies": "io", "resume": "io", "save_checkpoint": "io",
+    "save_policies": "io",
+    "QuadraticCost": "lqr", "TrajOptError": "lqr", "kl_constrained_update": "lqr",
+    "LinearGaussianPolicy": "policy", "init_lqr": "policy", "init_pd": "policy",
+    "Env": "sampling", "NonFiniteSampleError": "sampling",
+}
+
+__getattr__ = lazy_exports(__name__, _EXPORTS)
+__all__ = sorted(_EXPORTS)

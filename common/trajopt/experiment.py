@@ -1,7 +1,7 @@
 """Run iLQG on one robot × task over several seeds and write the logs, a success curve and the
 final policies.
 
-    OMP_NUM_THREADS=1 python -m common.trajopt.experiment --robot arm3 --task reach --cost shaped \\
+    python -m common.trajopt.experiment --robot arm3 --task reach --cost shaped \\
         --iterations 15 --seeds 0 1 2 --out runs/trajopt/arm3_reach
 
 Writes ``DIR/results.json`` (config, per-seed iteration logs, iterations to 90 % success, final
@@ -11,6 +11,11 @@ held-out conditions (``env.test_conditions``) unless ``--conditions train``.
 """
 
 from __future__ import annotations
+
+if __name__ == "__main__":  # before numpy loads: one BLAS/OpenMP thread (see common.threads)
+    from common.threads import limit_threads
+
+    limit_threads()
 
 import argparse
 import json

@@ -1,0 +1,64 @@
+"""The code fingerprint that keys cached skills and runs: docstrings, comments and layout do
+not change it; code does."""
+
+from pathlib import Path
+
+import pytest
+
+from common.skills import RUN_CODE, code_digest, code_fingerprint
+
+BASE = '''"""Module doc."""
+
+WEIGHT = 2.0
+"""Attribute doc."""
+
+
+def f(x):
+    """Function doc."""
+    return WEIGHT * x
+
+
+class C:
+    """Only a docstring."""
+'''
+
+SAME = '''# a comment
+WEIGHT = 2.0   # another
+
+
+def f(x):
+    return WEIGHT * x   # reformatted below
+class C:
+    pass
+'''
+
+
+def _write(tmp_path: Path, name: str, text: str) -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_docstrings_comments_and_layout_leave_the_digest_alone(tmp_path):
+    a, b = _write(tmp_path, "a.py", BASE), _write(tmp_path, "b.py", SAME)
+    assert code_digest(a) == code_digest(b)
+
+
+@pytest.mark.parametrize("change", [("2.0", "2.5"), ("WEIGHT * x", "x * WEIGHT"),
+                                    ('"""Function doc."""', 'print("Function doc.")')])
+def test_a_change_of_code_changes_the_digest(tmp_path, change):
+    other = BASE.replace(*change)
+    assert other != BASE
+    a, b = _write(tmp_path, "a.py", BASE), _write(tmp_path, "b.py", other)
+    assert code_digest(a) != code_digest(b)
+
+
+def test_other_files_are_hashed_by_their_bytes(tmp_path):
+    a = _write(tmp_path, "m.xml", "<mujoco/>")
+    b = _write(tmp_path, "n.xml", "<mujoco/> <!-- -->")
+    assert code_digest(a) != code_digest(b)
+
+
+def test_the_run_fingerprint_covers_more_than_the_skill_one():
+    assert code_fingerprint(RUN_CODE) != code_fingerprint()
+    assert len(code_fingerprint(RUN_CODE)) == 16
