@@ -174,7 +174,8 @@ class Monitor:
 
     def _on_alive(self, event: AliveEvent) -> None:
         # Say how many are up only when another process of the same (role, robot) is.
-        many = f" ({event.count} processes up)" if event.count != int(event.joined) else ""
+        n = event.count
+        many = f" ({n} process{'es' * (n != 1)} up)" if n != int(event.joined) else ""
         self.say(f"[{'up' if event.joined else 'down'}] {event.role} {event.robot}{many}")
 
     def _on_progress(self, msg: wire.Progress) -> None:

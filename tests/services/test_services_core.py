@@ -14,13 +14,14 @@ from common import wire
 from common.embedding import TrajKey
 from common.experiment import RunConfig, add_run_args, run_config_from_args
 from common.pipeline import all_feature_targets, learn_embedding, proxy_data
+from common.transport import AliveEvent
 from services.embedding_learner.core import (
     LearnerCore,
     TrajectoryStore,
     expected_count,
     next_version,
 )
-from services.launcher import run_config_argv
+from services.launcher import Monitor, run_config_argv
 from services.messages import (
     embedding_from_message,
     placeholder_header,
@@ -203,3 +204,14 @@ def test_run_config_argv_round_trips(tmp_path: Path) -> None:
         cfg = RunConfig(experiment="pull", alignment="dtw", proxies=("reach",), seed=3,
                         alpha=0.5, dtw_band=band, out=tmp_path / "o", cache=tmp_path / "c")
         assert run_config_from_args(parser.parse_args(run_config_argv(cfg))) == cfg
+
+
+def test_monitor_says_how_many_processes_of_a_member_are_up():
+    said: list[str] = []
+    monitor = Monitor.__new__(Monitor)  # only its printing: no bus needed
+    monitor.say = said.append
+    for joined, instance, count in ((True, "a", 1), (True, "b", 2), (False, "a", 1),
+                                    (False, "b", 0)):
+        monitor._on_alive(AliveEvent("target-agent", "arm4", joined, instance, count))
+    assert said == ["[up] target-agent arm4", "[up] target-agent arm4 (2 processes up)",
+                    "[down] target-agent arm4 (1 process up)", "[down] target-agent arm4"]
