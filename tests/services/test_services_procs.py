@@ -210,3 +210,30 @@ def test_target_killed_and_restarted_resumes(run_cfg, router, run_id) -> None:
             child.signal(signal.SIGTERM)
         for child in (learner, source):
             assert child.wait(20) == 0, child.transcript()
+
+
+def test_a_second_target_of_the_same_robot_joins_while_the_first_runs(run_cfg, router,
+                                                                      run_id) -> None:
+    """Each process has its own liveliness token: the source sees the second arm4 target join
+    while the first is still up, streams the test demos to it too, and it finishes."""
+    long_cfg = replace(run_cfg, iterations=500)
+    second_cfg = replace(run_cfg, out=run_cfg.out.parent / "second")
+    with contextlib.ExitStack() as stack:
+        def start(module: str, cfg=run_cfg, *extra: str) -> Service:
+            return stack.enter_context(_service(module, cfg, router, run_id, *extra))
+
+        learner = start("services.embedding_learner", run_cfg, "--data-dir",
+                        str(run_cfg.out / "learner"))
+        source = start("services.source_agent")
+        first = start("services.target_agent", long_cfg)
+        first.expect("target-agent iteration 1/500", RUN_S)
+        second = start("services.target_agent", second_cfg)
+        source.expect_text("peer joined target-agent/arm4 (2 up)", START_S)
+        second.expect("target-agent done", RUN_S)
+        assert second.wait() == 0, second.transcript()
+        assert load_results(second_cfg.out / "results.json").success_rate
+        assert first.proc.poll() is None  # still running its 500 iterations
+        for child in (first, learner, source):
+            child.signal(signal.SIGTERM)
+        for child in (first, learner, source):
+            assert child.wait(20) == 0, child.transcript()
