@@ -160,12 +160,20 @@ def write_figures(sweep: SweepConfig, runs: Sequence[PlannedRun],
 
 
 def write_strips(sweep: SweepConfig, runs: Sequence[PlannedRun]) -> Path | None:
-    """Strips of the first seed: the initial policy, then each STRIP_METHODS run's final one."""
+    """Strips of the first seed: the initial policy, then each STRIP_METHODS run's final one.
+
+    If some of those runs' final policies are missing (a fresh clone: ``policies.npz`` is not
+    committed) and the folder already has its strips, they are kept rather than redrawn with
+    rows missing."""
     seed0 = [r for r in runs if r.seed == sweep.seeds[0] and not r.ablation]
-    finals = {r.name: Path(r.cfg.out) / POLICIES_FILE for r in seed0
-              if r.cfg.method in STRIP_METHODS and (Path(r.cfg.out) / POLICIES_FILE).is_file()}
     if not seed0:
         return None
+    wanted = {r.name: Path(r.cfg.out) / POLICIES_FILE for r in seed0
+              if r.cfg.method in STRIP_METHODS}
+    finals = {name: path for name, path in wanted.items() if path.is_file()}
+    existing = sweep.out / "strips.png"
+    if len(finals) < len(wanted) and existing.is_file():
+        return existing
     rows = strip_rows(seed0[0].cfg, finals)
     spec = seed0[0].cfg.spec
     return save_strips(rows, sweep.out / "strips.png",

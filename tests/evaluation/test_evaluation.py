@@ -3,6 +3,7 @@ sweep (2 methods × 2 seeds) through the command line: the report's files and co
 second run that reuses every finished run."""
 
 import csv
+import shutil
 from dataclasses import replace
 
 import numpy as np
@@ -114,6 +115,21 @@ def test_a_second_run_reuses_finished_runs(report):
     assert main(args) == 0
     assert "0 ran, 4 reused" in (out / "report.md").read_text()
     assert {p: p.stat().st_mtime_ns for p in before} == before
+
+
+def test_report_only_keeps_strips_whose_policies_are_gone(report, tmp_path):
+    """A fresh clone has the runs but not their policies.npz: --report-only must not redraw
+    the committed strips with rows missing."""
+    out, args = report
+    clone = tmp_path / "clone"
+    shutil.copytree(out, clone)
+    for policies in clone.glob("runs/*/seed*/policies.npz"):
+        policies.unlink()
+    strips = (clone / "strips.png").read_bytes()
+    clone_args = [a if a != str(out) else str(clone) for a in args]
+    assert main([*clone_args, "--report-only"]) == 0
+    assert (clone / "strips.png").read_bytes() == strips
+    assert "![strips](strips.png)" in (clone / "report.md").read_text()
 
 
 def test_a_changed_configuration_is_not_reused(report):
