@@ -22,7 +22,6 @@ def test_importing_an_entry_package_loads_no_numerics(package):
     assert out.stdout.strip() == "[]", f"{package} loads {out.stdout.strip()} on import"
 
 
-
 WATCH_NUMPY = """
 import os, runpy, sys
 
@@ -34,10 +33,11 @@ class Watch:
             seen.append(os.environ.get("OMP_NUM_THREADS"))
         return None
 
+module = sys.argv[1]
 sys.meta_path.insert(0, Watch())
-sys.argv = ["experiment", "--help"]
+sys.argv = [module, "--help"]
 try:
-    runpy.run_module(sys.argv_module, run_name="__main__", alter_sys=True)
+    runpy.run_module(module, run_name="__main__", alter_sys=True)
 except SystemExit:
     pass
 print(seen)
@@ -47,7 +47,6 @@ print(seen)
 @pytest.mark.parametrize("module", ["common.trajopt.experiment"])
 def test_a_command_module_limits_threads_before_numpy_loads(module):
     env = {k: v for k, v in os.environ.items() if k not in ONE_THREAD}
-    code = WATCH_NUMPY.replace("sys.argv_module", repr(module))
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, env=env)
+    out = subprocess.run([sys.executable, "-c", WATCH_NUMPY, module], capture_output=True,
+                         text=True, check=True, env=env)
     assert out.stdout.strip().splitlines()[-1] == "['1']", out.stdout
