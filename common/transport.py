@@ -43,6 +43,7 @@ MODES = ("peer", "client", "router")
 DEFAULT_LISTEN = ("tcp/127.0.0.1:0",)
 DEFAULT_RUN_ID = "local"
 ANY = "*"
+LIVELINESS_QUERY_S = 2.0  # how long watch_alive waits for the current tokens
 _NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.:+=-]{0,63}")
 
 
@@ -347,10 +348,10 @@ class AliveEvent:
 
 
 class Presence:
-    """The live members of a run, kept current from liveliness tokens (history included, so
-    members already up are reported first). `callback(AliveEvent)` runs on a worker thread,
-    once per process joining or leaving. A (role, robot) is a member while at least one of its
-    processes is up."""
+    """The live members of a run, kept current from liveliness tokens (history and a query of
+    the current tokens, so members already up are reported first; each process once).
+    `callback(AliveEvent)` runs on a worker thread, once per process joining or leaving. A
+    (role, robot) is a member while at least one of its processes is up."""
 
     def __init__(self, keys: Keys, callback: Callable[[AliveEvent], None] | None) -> None:
         self._keys = keys
@@ -368,6 +369,10 @@ class Presence:
         joined = sample.kind == zenoh.SampleKind.PUT
         with self._changed:
             up = self._instances.setdefault((role, robot), set())
+            if (instance in up) == joined:  # seen twice (history and query): one event
+                if not up:
+                    del self._instances[(role, robot)]
+                return
             (up.add if joined else up.discard)(instance)
             count = len(up)
             if not up:
@@ -554,6 +559,11 @@ class Bus:
             pattern, presence.on_sample, history=True
         )
         self._declare(sub, presence.stop)
+        # The subscriber's history once missed a token declared well before it (a peer up
+        # for seconds never reported); ask for the current tokens too. Twice seen is one join.
+        for reply in self.session.liveliness().get(pattern, timeout=LIVELINESS_QUERY_S):
+            if reply.ok is not None:
+                presence.on_sample(reply.ok)
         return presence
 
     # -- lifetime

@@ -1,12 +1,15 @@
 """Key expressions, name validation and CLI settings (no network)."""
 
 import argparse
+import queue
 
 import pytest
+import zenoh
 
 from common.transport import (
     ANY,
     Keys,
+    Presence,
     ZenohSettings,
     add_zenoh_args,
     settings_from_args,
@@ -83,3 +86,25 @@ def test_config_file_is_loaded_and_overridden(tmp_path) -> None:
     config = ZenohSettings(config_file=str(path), mode="peer").to_config()
     assert config.get_json("mode") == '"peer"'
     assert "tcp/127.0.0.1:1" in config.get_json("connect/endpoints")
+
+
+
+class _Token:
+    """What Presence reads of a liveliness sample."""
+
+    def __init__(self, key: str, kind: zenoh.SampleKind) -> None:
+        self.key_expr, self.kind = key, kind
+
+
+def test_presence_counts_a_token_seen_twice_once() -> None:
+    """watch_alive feeds both the subscriber's history and a query's replies to Presence."""
+    keys, seen = Keys("r"), queue.Queue()
+    presence = Presence(keys, seen.put)
+    key = keys.alive("source-agent", "arm3", "z1")
+    for kind in (zenoh.SampleKind.PUT, zenoh.SampleKind.PUT, zenoh.SampleKind.DELETE,
+                 zenoh.SampleKind.DELETE):
+        presence.on_sample(_Token(key, kind))
+    events = [seen.get(timeout=5.0) for _ in range(2)]
+    presence.stop()
+    assert [(e.joined, e.count) for e in events] == [(True, 1), (False, 0)]
+    assert seen.empty() and presence.members == frozenset()
