@@ -192,13 +192,22 @@ def kl_constrained_update(
 
     Returns the accepted update, or when the tries run out the closest one whose KL is below the
     target (else the last). With the bound slack even at ``min_eta``, that update is returned.
+    An ``η`` too large for the backward pass (round-off through unstable fitted dynamics leaves
+    no positive-definite ``Q_uu``) caps the bracket: the search goes on below it.
     """
     lo, hi = search.min_eta, search.max_eta
     lo_seen = hi_seen = False  # whether lo / hi are measured ηs or just the bracket's ends
     eta = float(np.clip(eta, lo, hi))
     best, result = None, None
     for tries in range(1, search.max_tries + 1):
-        policy, eta_used = backward(cost, dyn, prev, eta, search.del0, search.max_eta)
+        try:
+            policy, eta_used = backward(cost, dyn, prev, eta, search.del0, search.max_eta)
+        except TrajOptError:
+            if not lo_seen:  # no η at all has worked
+                raise
+            hi, hi_seen = eta, True
+            eta = np.sqrt(lo * hi)
+            continue
         mu, sigma = forward(policy, dyn)
         kl = kl_divergence(mu, sigma, policy, prev)
         result = LQRResult(policy, eta_used, kl, target_kl, tries)

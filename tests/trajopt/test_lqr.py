@@ -143,6 +143,23 @@ def test_hopeless_cost_gives_a_clear_error():
         backward(QuadraticCost(Cm, cost.cv, cost.cc), p.dynamics(), unit_policy(T, dX, dU), 1.0)
 
 
+def test_eta_too_large_for_the_backward_pass_caps_the_search():
+    # Strongly unstable dynamics: the KL stays far above a small target for every usable η, and
+    # at η = 1e16 round-off leaves Q_uu indefinite. The search must stop below that η (it used
+    # to raise) and hand back the largest usable η's update, its KL reported as it is.
+    p = random_problem(40, dX, dU, seed=3)
+    p.A = 2.0 * p.A
+    prev, dyn = unit_policy(40, dX, dU, var=1e-2), p.dynamics()
+    with pytest.raises(TrajOptError, match="positive-definite"):
+        backward(p.cost(), dyn, prev, eta=1e16)
+    res = kl_constrained_update(p.cost(), dyn, prev, 1.0, target_kl=1.0)
+    assert 1e12 < res.eta < EtaSearch().max_eta
+    assert res.kl > res.target_kl
+    assert res.kl == pytest.approx(kl_divergence(*forward(res.policy, dyn), res.policy, prev))
+    for arr in (res.policy.K, res.policy.k, res.policy.pol_covar):
+        assert np.all(np.isfinite(arr))
+
+
 def test_step_adaptation_formula():
     assert adapt_step_mult(1.0, 1.0, 0.5) == pytest.approx(1.0)  # actual = half of predicted
     assert adapt_step_mult(1.0, 1.0, 1.0) == pytest.approx(5.0)  # model exact: grow, clipped
