@@ -49,20 +49,24 @@ class WindowedCost:
                              w[:, None, None] * e.lux)
 
 
+def term_residual(term: Term, markers: Mapping[str, np.ndarray],
+                  joint_index: Mapping[str, int]) -> StateResidual | PointResidual:
+    """The residual one term penalises."""
+    if isinstance(term, JointTerm):
+        return StateResidual((joint_index[term.joint],), np.array([term.goal]))
+    if isinstance(term, OffsetTerm):
+        segment = markers[term.marker] - markers[term.marker_base]
+        return PointResidual(term.point, target=segment, other=term.base)
+    if term.moving:
+        return PointResidual(term.point, other=term.marker)
+    return PointResidual(term.point, target=markers[term.marker])
+
+
 def term_cost(term: Term, markers: Mapping[str, np.ndarray],
               joint_index: Mapping[str, int]) -> Cost:
     """One term as an (unweighted) l1+l2 cost."""
-    if isinstance(term, JointTerm):
-        residual = StateResidual((joint_index[term.joint],), np.array([term.goal]))
-        return L1L2Cost(residual, l1=L1, l2=L2, alpha=ALPHA, final_weight=term.final)
-    if isinstance(term, OffsetTerm):
-        segment = markers[term.marker] - markers[term.marker_base]
-        cost = L1L2Cost(PointResidual(term.point, target=segment, other=term.base),
-                        l1=L1, l2=L2, alpha=ALPHA)
-    else:
-        residual = (PointResidual(term.point, other=term.marker) if term.moving
-                    else PointResidual(term.point, target=markers[term.marker]))
-        cost = L1L2Cost(residual, l1=L1, l2=L2, alpha=ALPHA, final_weight=term.final)
+    cost = L1L2Cost(term_residual(term, markers, joint_index), l1=L1, l2=L2, alpha=ALPHA,
+                    final_weight=term.final)
     return cost if term.window == (0.0, 1.0) else WindowedCost(cost, term.window)
 
 

@@ -58,13 +58,14 @@ class PointTerm:
 
 @dataclass(frozen=True)
 class JointTerm:
-    """l1+l2 penalty on ``q_joint − goal`` for an object's joint (metres for slides);
-    ``final`` multiplies it at the last step."""
+    """l1+l2 penalty on ``q_joint − goal`` for an object's joint (metres for slides) over
+    ``window``; ``final`` multiplies it at the last step."""
 
     joint: str
     goal: float
     weight: float = 1.0
     final: float = 1.0
+    window: tuple[float, float] = (0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -72,7 +73,7 @@ class OffsetTerm:
     """l1+l2 penalty on ``(point − base) − (marker − marker_base)`` over ``window``: the segment
     between two points that move with the robot should equal the segment between two markers,
     in direction and length (peg: the peg held along the slot's axis, so that it cannot enter
-    tilted and wedge)."""
+    tilted and wedge). ``final`` multiplies it at the last step."""
 
     point: str
     base: str
@@ -80,6 +81,7 @@ class OffsetTerm:
     marker_base: str
     weight: float = 1.0
     window: tuple[float, float] = (0.0, 1.0)
+    final: float = 1.0
 
 
 Term = PointTerm | JointTerm | OffsetTerm
