@@ -51,8 +51,9 @@ class ExperimentSpec:
 EXPERIMENTS = {
     "button": ExperimentSpec("button", "arm3", "arm4", ("reach", "push", "peg"), "button",
                              AlphaSchedule(1.0)),
+    # pull's schedule was chosen on tuning seeds 100-103 and 105 (docs/results/pull-alpha-tuning)
     "pull": ExperimentSpec("pull", "arm3", "tendon3", ("reach",), "pull",
-                           AlphaSchedule(1.0, late_alpha=0.1, decay_from=8)),
+                           AlphaSchedule(10.0, late_alpha=5.0, decay_from=12)),
 }
 
 
@@ -72,7 +73,11 @@ class RunConfig:
         skill_iterations: iLQG iterations of every known skill (proxies, source test skill).
         samples: target episodes per condition per iteration.
         T: steps per episode (dt = 0.05 s each).
-        alpha: transfer weight (default: the experiment's schedule).
+        alpha: transfer weight α; given alone, constant (default: the experiment's schedule).
+        late_alpha: α from iteration decay_from on (default: the experiment's; none if alpha
+            is given).
+        decay_from: the 0-based target iteration where α becomes late_alpha (default: the
+            experiment's).
         transfer_scale: unit divides the transfer cost by the spread of the source's feature
             targets (their total variance over steps and conditions), so that alpha means the
             same for every method whatever the scale of its feature space; raw uses alpha as is.
@@ -94,6 +99,8 @@ class RunConfig:
     samples: int = 5
     T: int = 100
     alpha: float | None = None
+    late_alpha: float | None = None
+    decay_from: int | None = None
     transfer_scale: str = "unit"
     dtw_rounds: int = 3
     dtw_band: int | None = None
@@ -108,6 +115,8 @@ class RunConfig:
         _choose("transfer scale", self.transfer_scale, TRANSFER_SCALES)
         for p in self.proxies or ():
             _choose("proxy", p, self.spec.proxies)
+        if self.decay_from is not None and self.decay_from < 0:
+            raise ValueError(f"decay_from must be >= 0, got {self.decay_from}")
 
     @property
     def spec(self) -> ExperimentSpec:
@@ -119,9 +128,14 @@ class RunConfig:
 
     @property
     def alpha_schedule(self) -> AlphaSchedule:
-        if self.alpha is None:
-            return self.spec.alpha
-        return AlphaSchedule(self.alpha, None)
+        """The experiment's schedule with the options given replacing its parts (``alpha``
+        alone: constant)."""
+        spec = self.spec.alpha
+        late = self.late_alpha
+        if late is None and self.alpha is None:
+            late = spec.late_alpha
+        return AlphaSchedule(spec.alpha if self.alpha is None else self.alpha, late,
+                             spec.decay_from if self.decay_from is None else self.decay_from)
 
     def make_env(self, robot: str, task: str) -> Env:
         """An environment of this run (its episode length)."""
@@ -166,12 +180,23 @@ def add_run_args(parser: argparse.ArgumentParser) -> None:
         flag = "--" + name.replace("_", "-")
         parser.add_argument(flag, dest=name, type=int, default=getattr(d, name),
                             help=f"{h[name]} (default {getattr(d, name)})")
-    parser.add_argument("--alpha", type=float, default=None, help=h["alpha"])
+    add_alpha_args(parser)
     parser.add_argument("--transfer-scale", dest="transfer_scale", choices=TRANSFER_SCALES,
                         default=d.transfer_scale, help=h["transfer_scale"])
     add_dtw_band_arg(parser)
     parser.add_argument("--out", type=Path, default=d.out, help=h["out"])
     parser.add_argument("--cache", type=Path, default=d.cache, help=h["cache"])
+
+
+def add_alpha_args(parser: argparse.ArgumentParser) -> None:
+    """``--alpha``, ``--late-alpha``, ``--decay-from`` (the transfer weight's schedule), shared
+    by every command."""
+    h = _field_help()
+    parser.add_argument("--alpha", type=float, default=None, help=h["alpha"])
+    parser.add_argument("--late-alpha", dest="late_alpha", type=float, default=None,
+                        help=h["late_alpha"])
+    parser.add_argument("--decay-from", dest="decay_from", type=int, default=None,
+                        help=h["decay_from"])
 
 
 def add_dtw_band_arg(parser: argparse.ArgumentParser) -> None:

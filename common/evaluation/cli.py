@@ -22,6 +22,7 @@ from common.experiment import (
     TRANSFER_SCALES,
     RunConfig,
     _field_help,
+    add_alpha_args,
     add_dtw_band_arg,
 )
 
@@ -43,7 +44,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     for name in SIZE_OPTIONS:
         p.add_argument("--" + name.replace("_", "-"), dest=name, type=int,
                        default=getattr(d, name), help=f"{h[name]} (default {getattr(d, name)})")
-    p.add_argument("--alpha", type=float, default=None, help=h["alpha"])
+    add_alpha_args(p)
     p.add_argument("--transfer-scale", dest="transfer_scale", choices=TRANSFER_SCALES,
                    default=d.transfer_scale, help=h["transfer_scale"])
     add_dtw_band_arg(p)
@@ -60,6 +61,7 @@ def sweep_from_args(ns: argparse.Namespace) -> SweepConfig:
     sizes = {name: getattr(ns, name) for name in SIZE_OPTIONS}
     iterations = ns.iterations or DEFAULT_ITERATIONS[ns.experiment]
     base = RunConfig(experiment=ns.experiment, iterations=iterations, alpha=ns.alpha,
+                     late_alpha=ns.late_alpha, decay_from=ns.decay_from,
                      transfer_scale=ns.transfer_scale, dtw_band=ns.dtw_band, cache=ns.cache,
                      **sizes)
     out = ns.out or Path("docs/results") / ns.experiment
