@@ -200,9 +200,10 @@ def test_target_feature_targets_match_inproc(tiny_cfg, tiny_skills) -> None:
 def test_run_config_argv_round_trips(tmp_path: Path) -> None:
     parser = argparse.ArgumentParser()
     add_run_args(parser)
-    for band in (None, 0, 7):
+    for band, late, decay in ((None, None, None), (0, 0.25, None), (7, 0.25, 3)):
         cfg = RunConfig(experiment="pull", alignment="dtw", proxies=("reach",), seed=3,
-                        alpha=0.5, dtw_band=band, out=tmp_path / "o", cache=tmp_path / "c")
+                        alpha=0.5, late_alpha=late, decay_from=decay, dtw_band=band,
+                        out=tmp_path / "o", cache=tmp_path / "c")
         assert run_config_from_args(parser.parse_args(run_config_argv(cfg))) == cfg
 
 
