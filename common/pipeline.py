@@ -156,7 +156,7 @@ def target_costs(cfg: RunConfig, env: Env, emb: Embedding | None,
     (``unit``: see :func:`feature_spread`)."""
     if cfg.method == "shaped":
         return {m: env.cost("shaped", m) for m in env.test_conditions}
-    if cfg.method == "none" or emb is None or fbars is None:
+    if not has_transfer(cfg, emb, fbars):
         return {m: env.cost("sparse", m) for m in env.test_conditions}
     weight = cfg.alpha_schedule.at(iteration)
     if cfg.transfer_scale == "unit":
@@ -164,6 +164,12 @@ def target_costs(cfg: RunConfig, env: Env, emb: Embedding | None,
     return {m: SumCost([env.cost("sparse", m),
                         transfer_cost(emb, fbars[m], env.agent_slice, weight)])
             for m in env.test_conditions}
+
+
+def has_transfer(cfg: RunConfig, emb: Embedding | None,
+                 fbars: Mapping[int, np.ndarray] | None) -> bool:
+    """Whether the target's cost has a transfer term (not for none, shaped, or no embedding)."""
+    return cfg.method not in ("none", "shaped") and emb is not None and fbars is not None
 
 
 def feature_spread(fbars: Mapping[int, np.ndarray]) -> float:
@@ -177,7 +183,9 @@ class TargetCosts:
     """:func:`target_costs`, rebuilt only when the embedding, the feature targets or α change.
 
     The optimiser takes a new cost object for a new objective (and skips one step adaptation),
-    so an unchanged objective must come back as the same objects.
+    so an unchanged objective must come back as the same objects: α's schedule is part of the
+    key only when there is a transfer term (it once rebuilt the shaped and sparse-only costs at
+    the decay, so that those targets skipped a step adaptation there for nothing).
     """
 
     def __init__(self, cfg: RunConfig, env: Env) -> None:
@@ -188,7 +196,9 @@ class TargetCosts:
 
     def __call__(self, emb: Embedding | None, fbars: Mapping[int, np.ndarray] | None,
                  iteration: int) -> dict[int, Cost]:
-        key = (id(emb), id(fbars), self.cfg.alpha_schedule.at(iteration))
+        alpha = (self.cfg.alpha_schedule.at(iteration) if has_transfer(self.cfg, emb, fbars)
+                 else None)
+        key = (id(emb), id(fbars), alpha)
         if key != self._key:
             self._costs = target_costs(self.cfg, self.env, emb, fbars, iteration)
             self._key, self._held = key, (emb, fbars)   # held: ids stay unique while cached

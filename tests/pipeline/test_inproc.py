@@ -90,3 +90,18 @@ def test_unit_transfer_scale_divides_by_the_feature_spread(cache, tmp_path):
     spread = feature_spread(fbars)
     assert spread > 0 and not np.isclose(spread, 1.0)
     np.testing.assert_allclose(terms["unit"] * spread, terms["raw"], rtol=1e-9)
+
+
+@pytest.mark.parametrize("method", ["shaped", "none"])
+def test_costs_without_transfer_stay_the_same_objects_across_the_alpha_decay(method, tmp_path):
+    """α's decay must not hand shaped or sparse-only targets new cost objects (the optimiser
+    would skip a step adaptation at the decay for an objective that did not change)."""
+    from common.pipeline import TargetCosts
+
+    cfg = RunConfig(experiment="pull", method=method, out=tmp_path, cache=tmp_path)
+    schedule = cfg.alpha_schedule
+    assert schedule.late_alpha is not None and schedule.late_alpha != schedule.alpha
+    costs = TargetCosts(cfg, cfg.make_env("tendon3", "pull"))
+    before = costs(None, None, schedule.decay_from - 1)
+    after = costs(None, None, schedule.decay_from)
+    assert all(after[m] is before[m] for m in before)
