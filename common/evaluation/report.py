@@ -29,6 +29,7 @@ from common.evaluation.stats import (
     summarize,
 )
 from common.evaluation.strips import STRIP_METHODS, save_strips, strip_rows
+from common.experiment import AlphaSchedule
 from common.results import plot_curves
 
 PAPER = {   # the paper's §5 statements each report compares against
@@ -206,6 +207,14 @@ def _claims(experiment: str, sums: dict[str, Summary]) -> list[str]:
     return lines
 
 
+def describe_schedule(schedule: AlphaSchedule) -> str:
+    """The α schedule in words, iterations 1-based as in the table."""
+    if schedule.late_alpha is None:
+        return f"α = {schedule.alpha:g} throughout"
+    return (f"α = {schedule.alpha:g} for iterations 1–{schedule.decay_from}, then "
+            f"{schedule.late_alpha:g}")
+
+
 def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
                     outcomes: Sequence[Outcome], figures: list[Path],
                     strips: Path | None) -> str:
@@ -225,6 +234,7 @@ def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
              f"- seeds: {' '.join(map(str, sweep.seeds))}; runs: "
              + ", ".join(f"{v} {k}" for k, v in counts.items()),
              f"- run options: {base}",
+             f"- transfer weight: {describe_schedule(sweep.base.alpha_schedule)}",
              f"- intervals: 95% percentile bootstrap over seeds ({BOOTSTRAP_DRAWS} draws, "
              f"generator seed {BOOTSTRAP_SEED}); iterations to a level are read off the mean "
              "curve; AUC is the mean success over the iterations (1 = success throughout); wall "

@@ -105,8 +105,17 @@ def test_report_has_its_files_and_columns(report):
     assert all(r["n_seeds"] == "2" and r["iterations"] == "2" for r in rows)
     text = (out / "report.md").read_text()
     for needle in ("python -m common.evaluation", "mujoco", "torch", "numpy",
-                   "eclipse-zenoh", "machine cores", "| ifs-time |"):
+                   "eclipse-zenoh", "machine cores", "| ifs-time |", "- transfer weight: α = "):
         assert needle in text
+
+
+def test_schedule_in_words_counts_iterations_from_one():
+    from common.evaluation.report import describe_schedule
+    from common.experiment import AlphaSchedule
+
+    assert describe_schedule(AlphaSchedule(1.0)) == "α = 1 throughout"
+    # at(12) is the 13th iteration, the first with the late weight
+    assert describe_schedule(AlphaSchedule(10.0, 5.0, 12)) == "α = 10 for iterations 1–12, then 5"
 
 
 def test_a_second_run_reuses_finished_runs(report):
