@@ -8,7 +8,7 @@ runner and the services (which learn exactly the same skills and embeddings).
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 from common.embedding import METHODS as EMBEDDING_METHODS
@@ -38,7 +38,8 @@ class AlphaSchedule:
 
 @dataclass(frozen=True)
 class ExperimentSpec:
-    """Which robots, which proxy skills, which test skill, and the default transfer weight."""
+    """Which robots, which proxy skills, which test skill, the default transfer weight, and
+    whether the target's iLQG rejects updates that made its fitted cost worse."""
 
     name: str
     source_robot: str
@@ -46,14 +47,16 @@ class ExperimentSpec:
     proxies: tuple[str, ...]
     test_task: str
     alpha: AlphaSchedule
+    reject_worse: bool = False
 
 
 EXPERIMENTS = {
     "button": ExperimentSpec("button", "arm3", "arm4", ("reach", "push", "peg"), "button",
                              AlphaSchedule(1.0)),
-    # pull's schedule was chosen on tuning seeds 100-103 and 105 (docs/results/pull-alpha-tuning)
+    # pull's schedule and reject_worse were chosen on tuning seeds 100-103 and 105
+    # (docs/results/pull-alpha-tuning)
     "pull": ExperimentSpec("pull", "arm3", "tendon3", ("reach",), "pull",
-                           AlphaSchedule(10.0, late_alpha=5.0, decay_from=12)),
+                           AlphaSchedule(10.0, late_alpha=5.0, decay_from=12), reject_worse=True),
 }
 
 
@@ -143,7 +146,8 @@ class RunConfig:
 
     def ilqg(self, env: Env) -> ILQGConfig:
         """The target's optimiser settings on ``env`` (its robot's PD gains)."""
-        return config_for(env, num_samples=self.samples, seed=self.seed)
+        return replace(config_for(env, num_samples=self.samples, seed=self.seed),
+                       reject_worse=self.spec.reject_worse)
 
 
 def _choose(what: str, value: str, choices: tuple[str, ...]) -> None:

@@ -61,6 +61,10 @@ class ILQGConfig:
         dyn_regularization: added to the ``[xu, xu]`` block of each joint covariance.
         initial_state_var: floor of the fitted initial-state variance.
         seed: base of every random draw (noise per episode, GMM initialisation).
+        reject_worse: when the last update made the fitted expected cost worse (its actual
+            improvement is negative), discard it: take the (shrunk) step again from the policy
+            before it, on that policy's own fit (a trust region; used by the pull target, whose
+            tendon arm oscillates otherwise).
     """
 
     num_samples: int = 5
@@ -91,6 +95,7 @@ class ILQGConfig:
     dyn_regularization: float = 1e-6
     initial_state_var: float = 1e-6
     seed: int = 0
+    reject_worse: bool = False
 
     def __post_init__(self) -> None:
         if self.num_samples < 2:
@@ -309,9 +314,21 @@ class ILQG:
             predicted, actual = improvement(s.previous, s.policy, dyn, cost)
             s.step_mult = adapt_step_mult(s.step_mult, predicted, actual, c.min_step_mult,
                                           c.max_step_mult)
+            if c.reject_worse and actual < 0:
+                return self._retake(s, prev)
         target = c.kl_step * s.step_mult * self.env.T
         result = kl_constrained_update(cost, dyn, s.policy, s.eta, target, c.eta_search)
         s.previous = PreviousUpdate(s.policy, dyn, cost, cost_fn)
+        s.policy, s.eta = result.policy, result.eta
+        return result
+
+    def _retake(self, s: ConditionState, prev: PreviousUpdate):
+        """Discard the last update: step again from the policy before it, on its fit, with the
+        step multiplier just adapted (shrunk); ``prev`` stays the reference of the next check."""
+        c = self.config
+        target = c.kl_step * s.step_mult * self.env.T
+        result = kl_constrained_update(prev.cost, prev.dynamics, prev.policy, s.eta, target,
+                                       c.eta_search)
         s.policy, s.eta = result.policy, result.eta
         return result
 

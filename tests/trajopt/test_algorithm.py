@@ -81,3 +81,24 @@ def test_costs_can_change_between_iterations():
     assert logs[-1].cost < 0.3 * logs[0].cost
     final = opt.sample()[0][0].X[-1, :2]
     np.testing.assert_allclose(final, env.targets[3], atol=0.2)
+
+
+@pytest.mark.parametrize("reject", [False, True])
+def test_an_update_that_made_the_fitted_cost_worse_is_retaken_when_rejecting(reject, monkeypatch):
+    """With ``reject_worse`` a worsened update is discarded: the next step starts again from the
+    policy before it (its KL from that policy meets the target); without, from the new one."""
+    import common.trajopt.algorithm as algorithm
+    from common.trajopt.lqr import forward, kl_divergence
+
+    env = PointMass(noise=0.01)
+    opt = ILQG(env, (0,), ILQGConfig(kl_step=0.2, max_step_mult=1.0, reject_worse=reject))
+    costs = {0: env.cost("shaped", 0)}
+    opt.iterate(costs)
+    before, rejected = opt.states[0].previous, opt.states[0].policy
+    monkeypatch.setattr(algorithm, "improvement", lambda *a: (1.0, -1.0))  # "it got worse"
+    log = opt.iterate(costs)
+    new = opt.states[0].policy
+    start = before.policy if reject else rejected
+    dyn = before.dynamics if reject else opt.states[0].previous.dynamics
+    assert kl_divergence(*forward(new, dyn), new, start) == pytest.approx(log.kl_target[0], rel=0.1)
+    assert (opt.states[0].previous is before) == reject
