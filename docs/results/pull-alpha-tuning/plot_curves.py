@@ -16,7 +16,8 @@ CURVES = [
     ("ifs-time-a3c", "α 3 constant"),
     ("ifs-time-a10", "α 10, then 1 from it. 9"),
     ("ifs-time-a10c", "α 10 constant"),
-    ("ifs-time-a10l5d12", "α 10, then 5 from it. 13 (new default)"),
+    ("ifs-time-a10l5d12", "α 10, then 5 from it. 13"),
+    ("ifs-time-a10l5d12-reject", "α 10, then 5 from it. 13, rejecting (new default)"),
     ("shaped-time-base", "shaped cost (upper bound)"),
 ]
 
