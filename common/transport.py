@@ -368,15 +368,15 @@ class Presence:
         role, robot, instance = parsed
         joined = sample.kind == zenoh.SampleKind.PUT
         with self._changed:
-            up = self._instances.setdefault((role, robot), set())
+            up = self._instances.get((role, robot), set())
             if (instance in up) == joined:  # seen twice (history and query): one event
-                if not up:
-                    del self._instances[(role, robot)]
                 return
-            (up.add if joined else up.discard)(instance)
-            count = len(up)
-            if not up:
+            up = up | {instance} if joined else up - {instance}
+            if up:
+                self._instances[(role, robot)] = up
+            else:
                 del self._instances[(role, robot)]
+            count = len(up)
             self._changed.notify_all()
         if self._worker is not None:
             self._events.put(AliveEvent(role, robot, joined, instance, count))
