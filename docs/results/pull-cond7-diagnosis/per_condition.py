@@ -2,13 +2,15 @@
 in condition 7 (−40°) against the source's demonstration (run from the repo root)::
 
     python docs/results/pull-cond7-diagnosis/per_condition.py --seeds 100 101 102 103 105 \\
-        [--samples 12] [--reach-all-conditions] --out DIR --cache DIR
+        [--samples 12] [--reach-all-conditions] [--norm-transfer] --out DIR --cache DIR
 
 Writes ``DIR/seed<k>/results.json`` (the run's results, as ``run_local.py --inproc`` writes them)
 and ``DIR/seed<k>/per_condition.json`` (the share of successful samples per condition and
 iteration), and prints both with the end effector's path in condition 7 at the last iteration.
 ``--reach-all-conditions`` trains the reach proxy skills on all eight reach conditions instead
-of the four training ones (an experiment, not an option of the product).
+of the four training ones, and ``--norm-transfer`` makes the transfer cost the paper's
+α‖g(s_T) − f̄‖ / √spread(f̄) (smoothed: √(ε + ‖·‖²), ε = 1e-4 · spread) instead of
+½ α‖g(s_T) − f̄‖² / spread(f̄) (experiments, not options of the product).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from common import inproc, pipeline  # noqa: E402
+from common.costs import L1L2Cost, TorchResidual  # noqa: E402
 from common.experiment import RunConfig  # noqa: E402
 from common.skills import learn_skill  # noqa: E402
 from common.trajopt.algorithm import ILQG  # noqa: E402
@@ -40,6 +43,24 @@ def reach_on_all_conditions(cfg: RunConfig, robot: str, say=pipeline._quiet) -> 
         conds = env.train_conditions + env.test_conditions
         out[task] = learn_skill(pipeline.skill_spec(cfg, robot, task, conds), cfg.cache, say)
     return out
+
+
+def norm_transfer() -> None:
+    """Make ``pipeline.target_costs`` build the norm form of the transfer cost."""
+    spread_of = pipeline.feature_spread
+    last = {}
+
+    def spread(fbars):
+        last["spread"] = spread_of(fbars)
+        return last["spread"]
+
+    def cost(emb, fbar, index, weight=1.0):  # weight = α / spread
+        s = last["spread"]
+        index = index if isinstance(index, slice) else list(index)
+        return L1L2Cost(TorchResidual(emb.g_torch, np.asarray(fbar, dtype=np.float64), index),
+                        wp=1.0, l1=weight * np.sqrt(s), l2=0.0, alpha=1e-4 * s)
+
+    pipeline.feature_spread, pipeline.transfer_cost = spread, cost
 
 
 class Recorder:
@@ -94,11 +115,14 @@ def main() -> None:
     p.add_argument("--samples", type=int, default=5)
     p.add_argument("--iterations", type=int, default=20)
     p.add_argument("--reach-all-conditions", action="store_true")
+    p.add_argument("--norm-transfer", action="store_true")
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--cache", type=Path, required=True)
     args = p.parse_args()
     if args.reach_all_conditions:
         inproc.proxy_skills = reach_on_all_conditions
+    if args.norm_transfer:
+        norm_transfer()
     rec = Recorder()
     rec.install()
     for seed in args.seeds:
