@@ -306,29 +306,25 @@ class ILQG:
                                 c.initial_state_var) for m in self.conditions}
 
     def _step(self, m: int, dyn: LinearDynamics, cost: QuadraticCost, cost_fn: Cost):
-        """Adapt the step size, take the KL-constrained step, remember what the next needs."""
+        """Adapt the step size, take the KL-constrained step, remember what the next needs.
+
+        With ``reject_worse``, an update that made the fitted cost worse is discarded: the
+        (shrunk) step is taken again from the policy before it, on that policy's fit, which
+        stays the reference of the next check."""
         s, c = self.states[m], self.config
+        base = PreviousUpdate(s.policy, dyn, cost, cost_fn)
         # A changed cost leaves the step as it was: the last step aimed at another objective.
         prev = s.previous
         if prev is not None and (prev.cost_fn is None or prev.cost_fn is cost_fn):
-            predicted, actual = improvement(s.previous, s.policy, dyn, cost)
+            predicted, actual = improvement(prev, s.policy, dyn, cost)
             s.step_mult = adapt_step_mult(s.step_mult, predicted, actual, c.min_step_mult,
                                           c.max_step_mult)
             if c.reject_worse and actual < 0:
-                return self._retake(s, prev)
+                base = prev
         target = c.kl_step * s.step_mult * self.env.T
-        result = kl_constrained_update(cost, dyn, s.policy, s.eta, target, c.eta_search)
-        s.previous = PreviousUpdate(s.policy, dyn, cost, cost_fn)
-        s.policy, s.eta = result.policy, result.eta
-        return result
-
-    def _retake(self, s: ConditionState, prev: PreviousUpdate):
-        """Discard the last update: step again from the policy before it, on its fit, with the
-        step multiplier just adapted (shrunk); ``prev`` stays the reference of the next check."""
-        c = self.config
-        target = c.kl_step * s.step_mult * self.env.T
-        result = kl_constrained_update(prev.cost, prev.dynamics, prev.policy, s.eta, target,
+        result = kl_constrained_update(base.cost, base.dynamics, base.policy, s.eta, target,
                                        c.eta_search)
+        s.previous = base
         s.policy, s.eta = result.policy, result.eta
         return result
 
