@@ -1,6 +1,7 @@
 """The report folder of a sweep: figures, a Markdown and a CSV table, strips, ``report.md``.
 
-    <out>/report.md             command, versions, machine, table, figures, paper's claims
+    <out>/report.md             command, versions, machine, table, per-seed table, figures,
+                                paper's claims
     <out>/table.md, table.csv   one row per curve (method, alignment, proxies) over its seeds
     <out>/figure_<a>.png        success vs target iteration per alignment a, mean + 95% band
     <out>/figure_ablation.png   ifs on each proxy task (with --ablation)
@@ -25,12 +26,13 @@ from common.evaluation.stats import (
     LEVELS,
     Interval,
     Summary,
+    area_under_curve,
     paired_auc_difference,
     summarize,
 )
 from common.evaluation.strips import STRIP_METHODS, save_strips, strip_rows
 from common.experiment import AlphaSchedule
-from common.results import plot_curves
+from common.results import RunResults, plot_curves
 
 PAPER = {   # the paper's §5 statements each report compares against
     "button": "near-perfect success in 7 iterations (ifs); CCA needs about 4x more experience "
@@ -40,13 +42,36 @@ PAPER = {   # the paper's §5 statements each report compares against
 }
 
 
-def summaries(runs: Sequence[PlannedRun], outcomes: Sequence[Outcome]) -> dict[str, Summary]:
-    """One summary per curve name over the seeds whose runs finished."""
-    done: dict[str, list] = {}
+BAR_ITERATION = {"button": 7, "pull": 15}
+"""The target iteration (1-based) where the issue's bar reads each experiment's success."""
+
+
+def finished(runs: Sequence[PlannedRun], outcomes: Sequence[Outcome]
+             ) -> dict[str, list[RunResults]]:
+    """The finished runs' results per curve name, curves in the plan's order."""
+    done: dict[str, list[RunResults]] = {}
     for o in outcomes:
         if o.results is not None:
             done.setdefault(o.run.name, []).append(o.results)
-    return {n: summarize(n, done[n]) for n in curve_names(tuple(runs)) if n in done}
+    return {n: done[n] for n in curve_names(tuple(runs)) if n in done}
+
+
+def per_seed_table(experiment: str, done: dict[str, list[RunResults]]) -> str:
+    """Each curve's success at the bar iteration and its AUC, seed by seed (``—``: no run):
+    the spread that the means and intervals of the main table summarise."""
+    bar = BAR_ITERATION[experiment]
+    seeds = sorted({r.seed for rs in done.values() for r in rs})
+    lines = ["| curve | " + " | ".join(f"seed {s}" for s in seeds) + " |",
+             "|---|" + "---|" * len(seeds)]
+    for name, rs in done.items():
+        by_seed = {r.seed: r.success_rate for r in rs}
+        cells = [_seed_cell(by_seed[s], bar) if s in by_seed else "—" for s in seeds]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _seed_cell(curve: Sequence[float], bar: int) -> str:
+    return f"{curve[min(bar, len(curve)) - 1]:.2f} · {area_under_curve(curve):.2f}"
 
 
 def _first_cfg(runs: Sequence[PlannedRun]) -> dict[str, PlannedRun]:
@@ -216,9 +241,11 @@ def describe_schedule(schedule: AlphaSchedule) -> str:
 
 
 def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
-                    outcomes: Sequence[Outcome], figures: list[Path],
-                    strips: Path | None) -> str:
-    """``report.md``: how it was made, then the table, the figures and the claims."""
+                    done: dict[str, list[RunResults]], outcomes: Sequence[Outcome],
+                    figures: list[Path], strips: Path | None) -> str:
+    """``report.md``: how it was made, then the tables, the figures and the claims (``sums``
+    summarise the finished runs ``done``)."""
+    bar = BAR_ITERATION[sweep.experiment]
     base = ", ".join(f"{k}={v}" for k, v in asdict(sweep.base).items()
                      if k not in ("experiment", "method", "alignment", "proxies", "seed", "out",
                                   "cache"))
@@ -241,6 +268,10 @@ def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
              "s is the mean run time (it includes learning the skills only for the first run "
              "of a seed: later runs load them from the cache).", "",
              "## Table", "", markdown_table(sums),
+             "## Per seed", "",
+             f"Success at iteration {bar} (where the issue's bar reads it; the last iteration "
+             f"if a run is shorter) · AUC, of each seed's run:", "",
+             per_seed_table(sweep.experiment, done),
              "## Figures", "", *(f"![{p.stem}]({p.name})" for p in figures), ""]
     if strips is not None:
         lines += ["## Episodes before and after transfer", "", f"![strips]({strips.name})", ""]
@@ -256,11 +287,12 @@ def write_report(sweep: SweepConfig, runs: Sequence[PlannedRun], outcomes: Seque
                  command: str) -> Path:
     """Write every file of the report folder; returns ``report.md``'s path."""
     sweep.out.mkdir(parents=True, exist_ok=True)
-    sums = summaries(runs, outcomes)
+    done = finished(runs, outcomes)
+    sums = {n: summarize(n, rs) for n, rs in done.items()}
     write_csv(table_rows(sums, runs), sweep.out / "table.csv")
     (sweep.out / "table.md").write_text(markdown_table(sums))
     figures = write_figures(sweep, runs, sums)
     strips = write_strips(sweep, runs)
     path = sweep.out / "report.md"
-    path.write_text(report_markdown(sweep, command, sums, outcomes, figures, strips))
+    path.write_text(report_markdown(sweep, command, sums, done, outcomes, figures, strips))
     return path

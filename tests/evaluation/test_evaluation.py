@@ -105,8 +105,24 @@ def test_report_has_its_files_and_columns(report):
     assert all(r["n_seeds"] == "2" and r["iterations"] == "2" for r in rows)
     text = (out / "report.md").read_text()
     for needle in ("python -m common.evaluation", "mujoco", "torch", "numpy",
-                   "eclipse-zenoh", "machine cores", "| ifs-time |", "- transfer weight: α = "):
+                   "eclipse-zenoh", "machine cores", "| ifs-time |", "- transfer weight: α = ",
+                   "## Per seed", "| curve | seed 0 | seed 1 |"):
         assert needle in text
+
+
+def test_per_seed_table_reads_each_seed_at_the_bar_iteration():
+    from common.evaluation.report import per_seed_table
+
+    def run(seed, curve):
+        return RunResults("pull", "ifs", "time", seed, curve, 20, 1.0, "cmd")
+
+    long = [0.0] * 14 + [0.75] + [1.0] * 5    # 20 iterations, 0.75 at the 15th (pull's bar)
+    done = {"ifs-time": [run(3, long), run(1, [0.2, 0.4])], "none": [run(1, [0.0, 0.0])]}
+    lines = per_seed_table("pull", done).splitlines()
+    assert lines[0] == "| curve | seed 1 | seed 3 |"
+    # seed 1's runs are shorter than the bar: their last iteration is read
+    assert lines[2] == f"| ifs-time | 0.40 · 0.30 | 0.75 · {np.mean(long):.2f} |"
+    assert lines[3] == "| none | 0.00 · 0.00 | — |"
 
 
 def test_schedule_in_words_counts_iterations_from_one():
