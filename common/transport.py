@@ -364,7 +364,7 @@ class Presence:
         self._changed = threading.Condition()
         self._events: queue.Queue = queue.Queue()
         self._worker = _Worker("presence", self._events, callback) if callback else None
-        self.ignored = 0  # tokens of this run that are not alive/<role>/<robot>/<instance>
+        self.ignored = 0  # samples of this run's tokens not alive/<role>/<robot>/<instance>
 
     def on_sample(self, sample: zenoh.Sample) -> None:
         """Zenoh callback: update the member set, enqueue the event; never raises. A token of
