@@ -256,11 +256,6 @@ class Keys:
         return self._key("alive", _role(role), _chunk(robot, "robot"),
                          _chunk(instance, "instance"))
 
-    def alive_any(self) -> str:
-        """Every liveliness token of this run, whatever its layout (so that a token of another
-        layout, e.g. a process of an older build, is seen and reported rather than missed)."""
-        return self._key("alive", "**")
-
     def parse_alive(self, key: str) -> tuple[str, str, str] | None:
         """(role, robot, instance) from a liveliness key of this run, None if it is not one."""
         parts = key.split("/")
@@ -364,18 +359,11 @@ class Presence:
         self._changed = threading.Condition()
         self._events: queue.Queue = queue.Queue()
         self._worker = _Worker("presence", self._events, callback) if callback else None
-        self.ignored = 0  # samples of this run's tokens not alive/<role>/<robot>/<instance>
 
     def on_sample(self, sample: zenoh.Sample) -> None:
-        """Zenoh callback: update the member set, enqueue the event; never raises. A token of
-        another layout is counted in `ignored` and logged, and changes nothing."""
-        key = str(sample.key_expr)
-        parsed = self._keys.parse_alive(key)
+        """Zenoh callback: update the member set, enqueue the event; never raises."""
+        parsed = self._keys.parse_alive(str(sample.key_expr))
         if parsed is None:
-            with self._changed:
-                self.ignored += 1
-            log.warning("liveliness token %s ignored: not alive/<role>/<robot>/<instance> "
-                        "(a process of another build?)", key)
             return
         role, robot, instance = parsed
         joined = sample.kind == zenoh.SampleKind.PUT
@@ -566,7 +554,7 @@ class Bus:
     def watch_alive(self, callback: Callable[[AliveEvent], None] | None = None) -> Presence:
         """Track the run's members, current ones included; see `Presence`."""
         presence = Presence(self.keys, callback)
-        pattern = self.keys.alive_any()
+        pattern = self.keys.alive(ANY, ANY, ANY)
         sub = self.session.liveliness().declare_subscriber(
             pattern, presence.on_sample, history=True
         )

@@ -108,20 +108,3 @@ def test_presence_counts_a_token_seen_twice_once() -> None:
     presence.stop()
     assert [(e.joined, e.count) for e in events] == [(True, 1), (False, 0)]
     assert seen.empty() and presence.members == frozenset()
-
-
-def test_presence_counts_and_logs_a_token_of_another_layout(caplog) -> None:
-    """A token under the run's alive prefix without <role>/<robot>/<instance> (the layout of
-    an older build) changes no member, and is counted and logged."""
-    keys, seen = Keys("r"), queue.Queue()
-    presence = Presence(keys, seen.put)
-    old_layout = "ifs/r/alive/source-agent/arm3"
-    with caplog.at_level("WARNING", logger="common.transport"):
-        presence.on_sample(_Token(old_layout, zenoh.SampleKind.PUT))
-    presence.on_sample(_Token(keys.alive("source-agent", "arm3", "z1"), zenoh.SampleKind.PUT))
-    event = seen.get(timeout=5.0)
-    presence.stop()
-    assert presence.ignored == 1
-    assert old_layout in caplog.text
-    assert (event.role, event.instance, event.count) == ("source-agent", "z1", 1)
-    assert presence.members == frozenset({("source-agent", "arm3")})
