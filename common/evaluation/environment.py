@@ -10,6 +10,9 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
 PACKAGES = ("mujoco", "torch", "numpy", "eclipse-zenoh")
+RESULT_PACKAGES = ("mujoco", "torch", "numpy")
+"""The packages whose version changes a run's numbers (the simulator, the embedding's training,
+the optimiser's linear algebra): part of what decides whether a finished run is reused."""
 
 
 def versions() -> dict[str, str]:
@@ -21,6 +24,11 @@ def versions() -> dict[str, str]:
         except metadata.PackageNotFoundError:
             out[name] = "not installed"
     return out
+
+
+def result_versions() -> dict[str, str]:
+    """The versions of :data:`RESULT_PACKAGES` installed here."""
+    return {name: versions()[name] for name in RESULT_PACKAGES}
 
 
 def _cpu_model() -> str:

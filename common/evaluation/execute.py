@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from common.evaluation.environment import result_versions
 from common.evaluation.plan import PlannedRun
 from common.experiment import RunConfig
 from common.inproc import run_inproc
@@ -37,12 +38,14 @@ class Outcome:
 
 
 def config_record(cfg: RunConfig) -> dict:
-    """The options that change a run's result (not where it writes or caches), and a hash of
-    the models and code the run depends on, as JSON data."""
+    """The options that change a run's result (not where it writes or caches), a hash of the
+    models and code the run depends on, and the versions of the packages that change its
+    numbers (a run made under another MuJoCo is not the same run), as JSON data."""
     record = asdict(cfg)
     record.pop("out"), record.pop("cache")
     record["proxies"] = list(cfg.proxy_tasks)
     record["code"] = code_fingerprint(RUN_CODE)
+    record["versions"] = result_versions()
     return record
 
 

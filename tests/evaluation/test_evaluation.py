@@ -157,7 +157,7 @@ def test_report_only_keeps_strips_whose_policies_are_gone(report, tmp_path):
     assert "![strips](strips.png)" in (clone / "report.md").read_text()
 
 
-def test_a_changed_configuration_is_not_reused(report):
+def test_a_changed_configuration_is_not_reused(report, monkeypatch):
     out, args = report
     from common.evaluation.cli import parse_args, sweep_from_args
 
@@ -165,3 +165,8 @@ def test_a_changed_configuration_is_not_reused(report):
     assert finished_results(run.cfg) is not None
     assert finished_results(replace(run.cfg, iterations=3)) is None
     assert finished_results(replace(run.cfg, samples=3)) is None
+    from common.evaluation import execute
+
+    made_under = execute.result_versions()
+    monkeypatch.setattr(execute, "result_versions", lambda: {**made_under, "mujoco": "9.9.9"})
+    assert finished_results(run.cfg) is None, "a run made under another MuJoCo was reused"
