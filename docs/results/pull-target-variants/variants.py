@@ -1,0 +1,79 @@
+"""Pull's ``ifs`` target on tuning seeds with changed optimiser or embedding settings (run from
+the repo root)::
+
+    python docs/results/pull-target-variants/variants.py --name NAME \\
+        [--ilqg '{"noise_smooth_sigma": 1.0}'] [--ifs '{"w_sim": 10.0}'] \\
+        --out docs/results/pull-target-variants --cache runs/cache_variants
+
+``--ilqg`` replaces fields of the target's :class:`~common.trajopt.algorithm.ILQGConfig` only
+(the known skills keep theirs, so the proxy data and the source's demonstrations stay those of
+the default); ``--ifs`` replaces fields of the embedding's
+:class:`~common.embedding.ifs.IFSConfig`. Everything else is pull's default (20 iterations,
+5 samples per condition). Writes ``OUT/NAME.json`` (the settings and every seed's success
+curve) and prints the curves and their means. Two seeds run at a time.
+"""
+
+from __future__ import annotations
+
+from common.threads import limit_threads
+
+limit_threads()
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+from dataclasses import replace  # noqa: E402
+from multiprocessing import Pool  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from common import inproc, pipeline  # noqa: E402
+from common.experiment import RunConfig  # noqa: E402
+
+TUNING_SEEDS = (100, 101, 102, 103, 105, 106, 107, 108, 109)
+
+
+def _install(ilqg: dict, ifs: dict) -> None:
+    """Patch the target's optimiser settings and the embedding's settings in this process."""
+    target_config, embedding_config = RunConfig.ilqg, pipeline.embedding_config
+    RunConfig.ilqg = lambda self, env: replace(target_config(self, env), **ilqg)
+
+    def with_ifs(cfg: RunConfig):
+        base = embedding_config(cfg)
+        return replace(base, ifs=replace(base.ifs, **ifs))
+
+    pipeline.embedding_config = with_ifs
+
+
+def run_seed(job: tuple) -> tuple[int, list[float]]:
+    seed, ilqg, ifs, cache = job
+    _install(ilqg, ifs)
+    cfg = RunConfig(experiment="pull", method="ifs", seed=seed, iterations=20,
+                    out=Path(cache) / "runs" / f"seed{seed}", cache=Path(cache))
+    return seed, inproc.run_inproc(cfg, say=lambda m: None, command="variants.py").success_rate
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--name", required=True)
+    p.add_argument("--ilqg", type=json.loads, default={})
+    p.add_argument("--ifs", type=json.loads, default={})
+    p.add_argument("--seeds", type=int, nargs="+", default=list(TUNING_SEEDS))
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--cache", type=Path, required=True)
+    a = p.parse_args()
+    with Pool(2) as pool:
+        curves = dict(pool.map(run_seed, [(s, a.ilqg, a.ifs, a.cache) for s in a.seeds],
+                               chunksize=1))
+    for seed in a.seeds:
+        print(seed, " ".join(f"{x:.2f}" for x in curves[seed]))
+    s = np.array([curves[seed] for seed in a.seeds])
+    print(f"mean: @10 {s[:, 9].mean():.3f} @15 {s[:, 14].mean():.3f} AUC {s.mean():.3f}")
+    a.out.mkdir(parents=True, exist_ok=True)
+    (a.out / f"{a.name}.json").write_text(json.dumps(
+        {"ilqg": a.ilqg, "ifs": a.ifs, "success_rate": {str(k): v for k, v in curves.items()}},
+        indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
