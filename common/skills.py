@@ -27,6 +27,7 @@ from common.trajopt.experiment import config_for
 from common.trajopt.io import load_policies, save_policies
 from common.trajopt.policy import LinearGaussianPolicy
 from common.trajopt.sampling import sample_condition
+from common.versions import SKILL_PACKAGES, package_versions
 
 SKILL_FORMAT = 2
 
@@ -101,9 +102,11 @@ class SkillSpec:
     ilqg: ILQGConfig | None = None
 
     def key(self) -> str:
-        """A short stable hash of everything that changes the result: the spec, and the code
-        and models that learn it (so an edited task or optimiser never reuses stale skills)."""
-        blob = json.dumps({"format": SKILL_FORMAT, "code": code_fingerprint(), **asdict(self)},
+        """A short stable hash of everything that changes the result: the spec, the code and
+        models that learn it (so an edited task or optimiser never reuses stale skills), and
+        the versions of MuJoCo and numpy (another simulator learns another skill)."""
+        blob = json.dumps({"format": SKILL_FORMAT, "code": code_fingerprint(),
+                           "versions": package_versions(SKILL_PACKAGES), **asdict(self)},
                           sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 

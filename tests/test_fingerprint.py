@@ -62,3 +62,15 @@ def test_other_files_are_hashed_by_their_bytes(tmp_path):
 def test_the_run_fingerprint_covers_more_than_the_skill_one():
     assert code_fingerprint(RUN_CODE) != code_fingerprint()
     assert len(code_fingerprint(RUN_CODE)) == 16
+
+
+def test_a_skill_learned_under_another_mujoco_is_another_cache_entry(monkeypatch):
+    from common import skills
+
+    spec = skills.SkillSpec("arm3", "reach", (0, 1))
+    key = spec.key()
+    assert skills.SkillSpec("arm3", "reach", (0, 1)).key() == key
+    real = skills.package_versions
+    monkeypatch.setattr(skills, "package_versions",
+                        lambda packages: {**real(packages), "mujoco": "9.9.9"})
+    assert spec.key() != key

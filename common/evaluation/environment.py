@@ -5,30 +5,13 @@ from __future__ import annotations
 import os
 import platform
 import subprocess
-from importlib import metadata
 from pathlib import Path
 
+from common.versions import versions
+
+__all__ = ["git_revision", "machine", "versions"]
+
 REPO = Path(__file__).resolve().parents[2]
-PACKAGES = ("mujoco", "torch", "numpy", "eclipse-zenoh")
-RESULT_PACKAGES = ("mujoco", "torch", "numpy")
-"""The packages whose version changes a run's numbers (the simulator, the embedding's training,
-the optimiser's linear algebra): part of what decides whether a finished run is reused."""
-
-
-def versions() -> dict[str, str]:
-    """Python and the packages the results depend on."""
-    out = {"python": platform.python_version()}
-    for name in PACKAGES:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
-
-
-def result_versions() -> dict[str, str]:
-    """The versions of :data:`RESULT_PACKAGES` installed here."""
-    return {name: versions()[name] for name in RESULT_PACKAGES}
 
 
 def _cpu_model() -> str:

@@ -14,7 +14,6 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-from common.evaluation.environment import result_versions
 from common.evaluation.plan import PlannedRun
 from common.experiment import RunConfig
 from common.inproc import run_inproc
@@ -22,6 +21,7 @@ from common.results import RunResults, load_results
 from common.skills import RUN_CODE, code_fingerprint
 from common.trajopt.algorithm import ILQG, IterationLog
 from common.trajopt.io import save_policies
+from common.versions import RESULT_PACKAGES, package_versions
 
 Say = Callable[[str], None]
 CONFIG_FILE, RESULTS_FILE, POLICIES_FILE, ERROR_FILE = (
@@ -45,7 +45,7 @@ def config_record(cfg: RunConfig) -> dict:
     record.pop("out"), record.pop("cache")
     record["proxies"] = list(cfg.proxy_tasks)
     record["code"] = code_fingerprint(RUN_CODE)
-    record["versions"] = result_versions()
+    record["versions"] = package_versions(RESULT_PACKAGES)
     return record
 
 

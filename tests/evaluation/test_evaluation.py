@@ -167,6 +167,7 @@ def test_a_changed_configuration_is_not_reused(report, monkeypatch):
     assert finished_results(replace(run.cfg, samples=3)) is None
     from common.evaluation import execute
 
-    made_under = execute.result_versions()
-    monkeypatch.setattr(execute, "result_versions", lambda: {**made_under, "mujoco": "9.9.9"})
+    real = execute.package_versions
+    monkeypatch.setattr(execute, "package_versions",
+                        lambda packages: {**real(packages), "mujoco": "9.9.9"})
     assert finished_results(run.cfg) is None, "a run made under another MuJoCo was reused"
