@@ -38,8 +38,9 @@ class AlphaSchedule:
 
 @dataclass(frozen=True)
 class ExperimentSpec:
-    """Which robots, which proxy skills, which test skill, the default transfer weight, and
-    whether the target's iLQG rejects updates that made its fitted cost worse."""
+    """Which robots, which proxy skills, which test skill, the default transfer weight,
+    whether the target's iLQG rejects updates that made its fitted cost worse, and how many
+    fits of the embedding make the run's ensemble by default."""
 
     name: str
     source_robot: str
@@ -48,15 +49,18 @@ class ExperimentSpec:
     test_task: str
     alpha: AlphaSchedule
     reject_worse: bool = False
+    embedding_members: int = 1
 
 
 EXPERIMENTS = {
     "button": ExperimentSpec("button", "arm3", "arm4", ("reach", "push", "peg"), "button",
                              AlphaSchedule(1.0)),
     # pull's schedule and reject_worse were chosen on tuning seeds 100-103 and 105
-    # (docs/results/pull-alpha-tuning)
+    # (docs/results/pull-alpha-tuning), its three embedding members on seeds 100-103 and
+    # 105-119 (docs/results/pull-target-variants)
     "pull": ExperimentSpec("pull", "arm3", "tendon3", ("reach",), "pull",
-                           AlphaSchedule(10.0, late_alpha=5.0, decay_from=12), reject_worse=True),
+                           AlphaSchedule(10.0, late_alpha=5.0, decay_from=12), reject_worse=True,
+                           embedding_members=3),
 }
 
 
@@ -88,6 +92,8 @@ class RunConfig:
         dtw_band: half-width in steps of the Sakoe-Chiba band that keeps the DTW re-pairing
             near the diagonal (none: unconstrained).
         embedding_epochs: training epochs of the learned embedding (ifs, direct).
+        embedding_members: fits of the method (seeds seed + 1000·k) whose mean transfer cost
+            guides the target, an ensemble (default: the experiment's).
         out: output folder for results.json and curve.png.
         cache: folder caching learned skills across runs.
     """
@@ -108,6 +114,7 @@ class RunConfig:
     dtw_rounds: int = 3
     dtw_band: int | None = None
     embedding_epochs: int = 200
+    embedding_members: int | None = None
     out: Path = Path("runs/latest")
     cache: Path = Path("runs/cache")
 
@@ -120,6 +127,8 @@ class RunConfig:
             _choose("proxy", p, self.spec.proxies)
         if self.decay_from is not None and self.decay_from < 0:
             raise ValueError(f"decay_from must be >= 0, got {self.decay_from}")
+        if self.embedding_members is not None and self.embedding_members < 1:
+            raise ValueError(f"embedding_members must be >= 1, got {self.embedding_members}")
 
     @property
     def spec(self) -> ExperimentSpec:
@@ -128,6 +137,11 @@ class RunConfig:
     @property
     def proxy_tasks(self) -> tuple[str, ...]:
         return tuple(self.proxies) if self.proxies else self.spec.proxies
+
+    @property
+    def members(self) -> int:
+        """How many fits make the embedding (the option, else the experiment's)."""
+        return self.embedding_members or self.spec.embedding_members
 
     @property
     def alpha_schedule(self) -> AlphaSchedule:
@@ -188,6 +202,7 @@ def add_run_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--transfer-scale", dest="transfer_scale", choices=TRANSFER_SCALES,
                         default=d.transfer_scale, help=h["transfer_scale"])
     add_dtw_band_arg(parser)
+    add_members_arg(parser)
     parser.add_argument("--out", type=Path, default=d.out, help=h["out"])
     parser.add_argument("--cache", type=Path, default=d.cache, help=h["cache"])
 
@@ -210,6 +225,14 @@ def add_dtw_band_arg(parser: argparse.ArgumentParser) -> None:
                         help=f"{_field_help()['dtw_band']} (default {d})")
 
 
+def add_members_arg(parser: argparse.ArgumentParser) -> None:
+    """``--embedding-members K``, shared by every command."""
+    default = ", ".join(f"{name} {spec.embedding_members}" for name, spec in EXPERIMENTS.items())
+    parser.add_argument("--embedding-members", dest="embedding_members", type=int, default=None,
+                        help=_field_help()["embedding_members"].replace(
+                            "the experiment's)", f"the experiment's: {default})"))
+
+
 def _band(text: str) -> int | None:
     if text.lower() == "none":
         return None
@@ -229,5 +252,5 @@ def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
 
 
 __all__ = ["ALIGNMENTS", "EXPERIMENTS", "METHODS", "TRANSFER_SCALES", "AlphaSchedule",
-           "ExperimentSpec", "RunConfig", "add_dtw_band_arg", "add_run_args",
+           "ExperimentSpec", "RunConfig", "add_dtw_band_arg", "add_members_arg", "add_run_args",
            "run_config_from_args"]

@@ -99,11 +99,13 @@ def proxy_data(cfg: RunConfig, source: Mapping[str, Skill], target: Mapping[str,
 
 
 def embedding_config(cfg: RunConfig) -> EmbeddingConfig:
-    """Method settings of this run: epochs from the options, DTW rounds for ifs."""
+    """Method settings of this run: epochs from the options, DTW rounds for ifs, the number
+    of ensemble members."""
     rounds = cfg.dtw_rounds if cfg.alignment == "dtw" else 0
     return EmbeddingConfig(ifs=IFSConfig(epochs=cfg.embedding_epochs, em_rounds=rounds,
                                          dtw_band=cfg.dtw_band),
-                           direct=replace(DirectConfig(), epochs=cfg.embedding_epochs))
+                           direct=replace(DirectConfig(), epochs=cfg.embedding_epochs),
+                           members=cfg.members)
 
 
 def learn_embedding(cfg: RunConfig, data: ProxyData, say: Say = _quiet) -> FitResult:
@@ -121,7 +123,8 @@ def learn_embedding(cfg: RunConfig, data: ProxyData, say: Say = _quiet) -> FitRe
             pairing = dtw_repair(data, fit.pairing, fit.embedding.f, fit.embedding.g,
                                  cfg.dtw_band)
             fit = fit_embedding_logged(method, data, pairing, config, cfg.seed)
-    say(f"embedding {method} ({cfg.alignment}) fitted on {fit.pairing.n_pairs} pairs")
+    members = f", {cfg.members} members" if cfg.members > 1 and method != "none" else ""
+    say(f"embedding {method} ({cfg.alignment}{members}) fitted on {fit.pairing.n_pairs} pairs")
     return fit
 
 
@@ -213,4 +216,5 @@ def run_results(cfg: RunConfig, env: Env, logs: Sequence[IterationLog], wall_s: 
         success_rate=[lg.success_rate for lg in logs],
         episodes_per_iteration=cfg.samples * len(env.test_conditions), wall_s=wall_s,
         command=command, extra={"cost": [lg.cost for lg in logs],
-                                "proxies": list(cfg.proxy_tasks), "mode": mode})
+                                "proxies": list(cfg.proxy_tasks), "mode": mode,
+                                "embedding_members": cfg.members})

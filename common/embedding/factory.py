@@ -13,15 +13,18 @@ from common.embedding.baselines import (
 )
 from common.embedding.cca import CCAConfig, fit_cca
 from common.embedding.data import ProxyData
-from common.embedding.embedding import Embedding, FitResult
+from common.embedding.embedding import Embedding, FitResult, MappedEmbedding
 from common.embedding.ifs import IFSConfig, fit_ifs
 from common.embedding.kcca import KCCAConfig, fit_kcca
+from common.embedding.maps import EnsembleMap
 from common.embedding.normalize import DEFAULT_STD_FLOOR, Normalizer
 from common.embedding.pairing import Pairing, time_pairing
 from common.embedding.uma import UMAConfig, fit_uma
 
 METHODS = ("ifs", "random", "cca", "kcca-linear", "kcca-quad", "kcca-rbf", "uma", "direct",
            "none")
+MEMBER_SEED_STRIDE = 1000
+"""Member k of an ensemble is fitted with seed ``seed + MEMBER_SEED_STRIDE · k``."""
 
 
 @dataclass(frozen=True)
@@ -29,9 +32,12 @@ class EmbeddingConfig:
     """Settings of every method; `fit_embedding` reads the part for the method it fits.
 
     std_floor: floor of the per-dimension std of the state normalisation (state units).
+    members: how many fits of the method, with different seeds, make the embedding; more than
+        one gives an ensemble whose transfer cost is the mean of the members' (EnsembleMap).
     """
 
     std_floor: float = DEFAULT_STD_FLOOR
+    members: int = 1
     ifs: IFSConfig = field(default_factory=IFSConfig)
     cca: CCAConfig = field(default_factory=CCAConfig)
     kcca: KCCAConfig = field(default_factory=KCCAConfig)
@@ -48,9 +54,30 @@ def fit_embedding_logged(method: str, data: ProxyData, pairing: Pairing | None =
     proxy states of each robot, paired or not.
     """
     cfg = config or EmbeddingConfig()
+    if cfg.members < 1:
+        raise ValueError(f"members must be >= 1, got {cfg.members}")
     pairing = pairing if pairing is not None else time_pairing(data)
     norms = (Normalizer.fit(data.source_states(), cfg.std_floor),
              Normalizer.fit(data.target_states(), cfg.std_floor))
+    if cfg.members == 1 or method == "none":
+        return _fit_one(method, data, pairing, cfg, seed, norms)
+    return ensemble([_fit_one(method, data, pairing, cfg, seed + MEMBER_SEED_STRIDE * k, norms)
+                     for k in range(cfg.members)])
+
+
+def ensemble(fits: list[FitResult]) -> FitResult:
+    """One embedding from several fits of one method on the same data (their normalisers are
+    the same): features side by side / √K. The pairing and logs are the first member's."""
+    first = fits[0].embedding
+    maps_S = EnsembleMap(tuple(fit.embedding.map_S for fit in fits))
+    maps_T = EnsembleMap(tuple(fit.embedding.map_T for fit in fits))
+    emb = MappedEmbedding(first.method, first.norm_S, maps_S, first.norm_T, maps_T, first.info)
+    return FitResult(emb, fits[0].pairing, fits[0].logs,
+                     {**fits[0].info, "members": len(fits)})
+
+
+def _fit_one(method: str, data: ProxyData, pairing: Pairing, cfg: EmbeddingConfig, seed: int,
+             norms: tuple[Normalizer, Normalizer]) -> FitResult:
     if method == "ifs":
         return fit_ifs(data, pairing, cfg.ifs, seed, norms)
     if method == "cca":

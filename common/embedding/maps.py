@@ -1,8 +1,9 @@
 """Feature maps from a normalised state to features, as plain arrays with a torch forward.
 
 Every embedding method ends up as one of these on each side (after the `Normalizer`): a linear
-projection (random, CCA, UMA, identity, none), an MLP (the paper's f and g, direct mapping), or a
-kernel expansion over a training subsample (kernel CCA). Weights are float64 numpy arrays; the
+projection (random, CCA, UMA, identity, none), an MLP (the paper's f and g, direct mapping), a
+kernel expansion over a training subsample (kernel CCA), or an ensemble of several fits of one
+method. Weights are float64 numpy arrays; the
 forward casts them to the input tensor's dtype, so float64 inputs give float64 Jacobians.
 """
 
@@ -134,11 +135,57 @@ class KernelMap:
         return {"kernel": self.spec.kind, "gamma": self.spec.gamma, "coef0": self.spec.coef0}
 
 
-FeatureMap = LinearMap | MLPMap | KernelMap
+@dataclass(frozen=True, eq=False)
+class EnsembleMap:
+    """K maps as one: their features side by side, divided by √K, so that ½‖g − f‖² in this
+    space is the mean of the members' ½‖g_k − f_k‖² (and K = 1 is the member itself)."""
+
+    members: tuple[LinearMap | MLPMap | KernelMap, ...]
+    kind = "ensemble"
+
+    def __post_init__(self) -> None:
+        if not self.members:
+            raise ValueError("an ensemble needs at least one member")
+
+    @property
+    def out_dim(self) -> int:
+        return sum(m.out_dim for m in self.members)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        scale = float(np.sqrt(len(self.members)))
+        return torch.cat([m.forward(x) for m in self.members], dim=-1) / scale
+
+    def to_params(self) -> dict[str, np.ndarray]:
+        return {f"m{i}.{name}": a for i, m in enumerate(self.members)
+                for name, a in m.to_params().items()}
+
+    def meta(self) -> Meta:
+        out: Meta = {"members": len(self.members)}
+        for i, m in enumerate(self.members):
+            out[f"m{i}.kind"] = m.kind
+            out.update({f"m{i}.{k}": v for k, v in m.meta().items()})
+        return out
+
+
+FeatureMap = LinearMap | MLPMap | KernelMap | EnsembleMap
+
+
+def _member(i: int, mapping: dict) -> dict:
+    prefix = f"m{i}."
+    return {k[len(prefix):]: v for k, v in mapping.items() if k.startswith(prefix)}
 
 
 def map_from_params(kind: str, params: dict[str, np.ndarray], meta: Meta) -> FeatureMap:
     """Rebuild a feature map from `to_params()` arrays and its `meta()`."""
+    if kind == "ensemble":
+        n = int(meta["members"])
+        if not 1 <= n <= 64:
+            raise ValueError(f"an ensemble of {n} members")
+        members = [map_from_params(str(meta[f"m{i}.kind"]), _member(i, params), _member(i, meta))
+                   for i in range(n)]
+        if any(isinstance(m, EnsembleMap) for m in members):
+            raise ValueError("an ensemble's members cannot be ensembles")
+        return EnsembleMap(tuple(members))
     p = {k: np.array(v, dtype=np.float64) for k, v in params.items()}  # owned, writable
     if kind == "linear":
         return LinearMap(p["W"], p["b"])

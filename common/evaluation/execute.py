@@ -44,6 +44,7 @@ def config_record(cfg: RunConfig) -> dict:
     record = asdict(cfg)
     record.pop("out"), record.pop("cache")
     record["proxies"] = list(cfg.proxy_tasks)
+    record["embedding_members"] = cfg.members
     record["code"] = code_fingerprint(RUN_CODE)
     record["versions"] = package_versions(RESULT_PACKAGES)
     return record

@@ -19,6 +19,7 @@ from services.embedding_learner.core import (
     LearnerCore,
     TrajectoryStore,
     expected_count,
+    fit_tag,
     next_version,
 )
 from services.launcher import Monitor, run_config_argv
@@ -131,6 +132,20 @@ def test_learner_fits_once_complete_and_restart_keeps_the_fit(tmp_path: Path, ti
     np.testing.assert_array_equal(served.g(x), inproc.g(x))
 
 
+def test_an_ensemble_crosses_the_wire(tiny_cfg, tiny_skills) -> None:
+    cfg = replace(tiny_cfg, embedding_members=2)
+    emb = learn_embedding(cfg, proxy_data(cfg, tiny_skills["source"],
+                                          tiny_skills["target"])).embedding
+    msg = wire.decode(wire.encode(weights_message(LEARNER, "arm3", "arm4", emb, 1)))
+    served = embedding_from_message(msg)
+    assert served.feature_dim == emb.feature_dim == 2 * learn_embedding(
+        tiny_cfg, proxy_data(tiny_cfg, tiny_skills["source"], tiny_skills["target"])
+    ).embedding.feature_dim
+    x = np.random.default_rng(0).normal(size=(5, 8))
+    np.testing.assert_array_equal(served.g(x), emb.g(x))
+    assert fit_tag(cfg) != fit_tag(tiny_cfg)
+
+
 def test_learner_keys_fits_by_target_robot(tmp_path: Path) -> None:
     cfg = RunConfig(T=20, samples=2, proxies=("reach",), embedding_epochs=2)
     core = LearnerCore(cfg, tmp_path, LEARNER)
@@ -200,10 +215,11 @@ def test_target_feature_targets_match_inproc(tiny_cfg, tiny_skills) -> None:
 def test_run_config_argv_round_trips(tmp_path: Path) -> None:
     parser = argparse.ArgumentParser()
     add_run_args(parser)
-    for band, late, decay in ((None, None, None), (0, 0.25, None), (7, 0.25, 3)):
+    for band, late, decay, k in ((None, None, None, None), (0, 0.25, None, 1),
+                                 (7, 0.25, 3, 4)):
         cfg = RunConfig(experiment="pull", alignment="dtw", proxies=("reach",), seed=3,
                         alpha=0.5, late_alpha=late, decay_from=decay, dtw_band=band,
-                        out=tmp_path / "o", cache=tmp_path / "c")
+                        embedding_members=k, out=tmp_path / "o", cache=tmp_path / "c")
         assert run_config_from_args(parser.parse_args(run_config_argv(cfg))) == cfg
 
 
