@@ -212,7 +212,7 @@ class L1L2Cost:
         l, ld, ldd = _l1l2(d, wp, self.l1, self.l2, self.alpha)
         out = CostExpansion.zeros(traj.T, traj.dX, traj.dU)
         lx = np.einsum("tnx,tn->tx", J, ld)
-        lxx = np.einsum("tnx,tnm,tmy->txy", J, ldd, J)
+        lxx = np.swapaxes(J, 1, 2) @ (ldd @ J)   # Jᵀ ldd J: two matmuls, O(T n d (n + d))
         return CostExpansion(wt * l, wt[:, None] * lx, out.lu,
                              wt[:, None, None] * lxx, out.luu, out.lux)
 

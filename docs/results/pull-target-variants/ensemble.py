@@ -8,6 +8,10 @@ Member k is the run's embedding fitted with seed ``seed + 1000·k`` (member 0 is
 own). The ensemble's features are the members' concatenated and divided by √K, so that
 ½‖g − f̄‖² is the mean of the members' transfer costs (and K = 1 is the default exactly).
 Writes ``OUT/ensemble<K>.json`` (every seed's success curve) and prints the curves.
+
+This script made the lead; the product now has the same ensemble as ``--embedding-members K``
+(``common.embedding.maps.EnsembleMap``), and this script's members are single fits whatever
+the experiment's default.
 """
 
 from __future__ import annotations
@@ -73,7 +77,8 @@ def run_seed(job: tuple[int, int, Path]) -> tuple[int, list[float]]:
     learn = pipeline.learn_embedding
 
     def learn_ensemble(cfg: RunConfig, data, say=pipeline._quiet) -> _Fit:
-        return _Fit(Ensemble(tuple(learn(replace(cfg, seed=cfg.seed + 1000 * i), data).embedding
+        return _Fit(Ensemble(tuple(learn(replace(cfg, seed=cfg.seed + 1000 * i,
+                                                 embedding_members=1), data).embedding
                                    for i in range(k))))
 
     inproc.learn_embedding = learn_ensemble
