@@ -44,6 +44,7 @@ DEFAULT_LISTEN = ("tcp/127.0.0.1:0",)
 DEFAULT_RUN_ID = "local"
 ANY = "*"
 LIVELINESS_QUERY_S = 2.0  # how long watch_alive waits for the current tokens
+RECONCILE_S = 1.0  # how often watch_alive asks for the current tokens again
 _NAME_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.:+=-]{0,63}")
 
 
@@ -356,6 +357,8 @@ class Presence:
     def __init__(self, keys: Keys, callback: Callable[[AliveEvent], None] | None) -> None:
         self._keys = keys
         self._instances: dict[tuple[str, str], set[str]] = {}
+        self._changed_at: dict[tuple[str, str, str], float] = {}
+        self._missed: dict[tuple[str, str, str], int] = {}
         self._changed = threading.Condition()
         self._events: queue.Queue = queue.Queue()
         self._worker = _Worker("presence", self._events, callback) if callback else None
@@ -363,10 +366,30 @@ class Presence:
     def on_sample(self, sample: zenoh.Sample) -> None:
         """Zenoh callback: update the member set, enqueue the event; never raises."""
         parsed = self._keys.parse_alive(str(sample.key_expr))
-        if parsed is None:
-            return
-        role, robot, instance = parsed
-        joined = sample.kind == zenoh.SampleKind.PUT
+        if parsed is not None:
+            self._apply(parsed, sample.kind == zenoh.SampleKind.PUT)
+
+    def reconcile(self, current: Iterable[str], asked_at: float) -> None:
+        """Bring the member set in line with the tokens a query begun at ``asked_at``
+        (``time.monotonic()``) found: the subscriber has been seen to miss a token, and with
+        it the token's end. A member absent from two such answers in a row has left; nothing
+        that changed since the query began is undone."""
+        found = {p for key in current if (p := self._keys.parse_alive(key)) is not None}
+        with self._changed:
+            known = {(r, b, i) for (r, b), up in self._instances.items() for i in up}
+            fresh = {m for m in found | known if self._changed_at.get(m, -1.0) >= asked_at}
+            for member in known - found - fresh:
+                self._missed[member] = self._missed.get(member, 0) + 1
+            for member in known & found:
+                self._missed.pop(member, None)
+            gone = {m for m, n in self._missed.items() if n >= 2}
+        for member in sorted(found - known - fresh):
+            self._apply(member, True)
+        for member in sorted(gone):
+            self._apply(member, False)
+
+    def _apply(self, member: tuple[str, str, str], joined: bool) -> None:
+        role, robot, instance = member
         with self._changed:
             up = self._instances.get((role, robot), set())
             if (instance in up) == joined:  # seen twice (history and query): one event
@@ -376,6 +399,8 @@ class Presence:
                 self._instances[(role, robot)] = up
             else:
                 del self._instances[(role, robot)]
+            self._changed_at[member] = time.monotonic()
+            self._missed.pop(member, None)
             count = len(up)
             self._changed.notify_all()
         if self._worker is not None:
@@ -560,11 +585,29 @@ class Bus:
         )
         self._declare(sub, presence.stop)
         # The subscriber's history once missed a token declared well before it (a peer up
-        # for seconds never reported); ask for the current tokens too. Twice seen is one join.
+        # for seconds never reported, nor its end); ask for the current tokens too, now and
+        # every RECONCILE_S (Presence.reconcile). Twice seen is one join.
         for reply in self.session.liveliness().get(pattern, timeout=LIVELINESS_QUERY_S):
             if reply.ok is not None:
                 presence.on_sample(reply.ok)
+        stop = threading.Event()
+        thread = threading.Thread(target=self._reconcile_loop, args=(presence, pattern, stop),
+                                  name="presence-reconcile", daemon=True)
+        thread.start()
+        self.on_close(lambda: (stop.set(), thread.join(LIVELINESS_QUERY_S + 1.0)))
         return presence
+
+    def _reconcile_loop(self, presence: Presence, pattern: str, stop: threading.Event) -> None:
+        while not stop.wait(RECONCILE_S):
+            asked_at = time.monotonic()
+            try:
+                keys = [str(r.ok.key_expr) for r in self.session.liveliness().get(
+                    pattern, timeout=LIVELINESS_QUERY_S) if r.ok is not None]
+            except Exception:  # the session closing under the query
+                log.debug("liveliness query failed", exc_info=True)
+                continue
+            if not stop.is_set():
+                presence.reconcile(keys, asked_at)
 
     # -- lifetime
 

@@ -2,6 +2,7 @@
 
 import argparse
 import queue
+import time
 
 import pytest
 import zenoh
@@ -107,4 +108,30 @@ def test_presence_counts_a_token_seen_twice_once() -> None:
     events = [seen.get(timeout=5.0) for _ in range(2)]
     presence.stop()
     assert [(e.joined, e.count) for e in events] == [(True, 1), (False, 0)]
+    assert seen.empty() and presence.members == frozenset()
+
+
+def test_presence_reconciles_with_the_current_tokens() -> None:
+    """A token the subscriber missed joins from a query's answer; a member absent from two
+    answers in a row leaves; an answer older than an event does not undo it."""
+    keys, seen = Keys("r"), queue.Queue()
+    presence = Presence(keys, seen.put)
+    learner, source = keys.alive("embedding-learner", "x", "z1"), keys.alive("source-agent",
+                                                                             "arm3", "z2")
+    before = time.monotonic()
+    presence.reconcile([learner], before)                       # missed by the subscriber
+    assert presence.members == frozenset({("embedding-learner", "x")})
+    presence.on_sample(_Token(source, zenoh.SampleKind.PUT))     # joins after `before`
+    presence.reconcile([learner], before)                        # stale: not a miss
+    presence.reconcile([], time.monotonic())                     # one miss each: still up
+    assert presence.count("embedding-learner", "x") == 1
+    presence.reconcile([source], time.monotonic())               # the learner's second miss
+    assert presence.members == frozenset({("source-agent", "arm3")})
+    presence.on_sample(_Token(source, zenoh.SampleKind.DELETE))
+    presence.reconcile([source], before)                         # older than the leave
+    events = [seen.get(timeout=5.0) for _ in range(4)]
+    presence.stop()
+    assert [(e.role, e.joined) for e in events] == [
+        ("embedding-learner", True), ("source-agent", True), ("embedding-learner", False),
+        ("source-agent", False)]
     assert seen.empty() and presence.members == frozenset()
