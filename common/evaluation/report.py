@@ -248,7 +248,7 @@ def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
     bar = BAR_ITERATION[sweep.experiment]
     base = ", ".join(f"{k}={v}" for k, v in asdict(sweep.base).items()
                      if k not in ("experiment", "method", "alignment", "proxies", "seed", "out",
-                                  "cache"))
+                                  "cache", "embedding_members"))
     counts = {s: sum(o.status == s for o in outcomes) for s in ("ran", "reused", "failed",
                                                                   "missing")}
     lines = [f"# Evaluation: {sweep.experiment}", "",
@@ -262,6 +262,7 @@ def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
              + ", ".join(f"{v} {k}" for k, v in counts.items()),
              f"- run options: {base}",
              f"- transfer weight: {describe_schedule(sweep.base.alpha_schedule)}",
+             f"- embedding members: {sweep.base.members}",
              f"- intervals: 95% percentile bootstrap over seeds ({BOOTSTRAP_DRAWS} draws, "
              f"generator seed {BOOTSTRAP_SEED}); iterations to a level are read off the mean "
              "curve; AUC is the mean success over the iterations (1 = success throughout); wall "

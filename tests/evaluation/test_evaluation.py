@@ -21,7 +21,7 @@ from common.evaluation import (
 )
 from common.evaluation.cli import main
 from common.evaluation.stats import paired_auc_difference
-from common.experiment import METHODS
+from common.experiment import EXPERIMENTS, METHODS
 from common.results import RunResults
 
 TINY = ["--experiment", "pull", "--methods", "ifs", "none", "--alignments", "time",
@@ -106,6 +106,7 @@ def test_report_has_its_files_and_columns(report):
     text = (out / "report.md").read_text()
     for needle in ("python -m common.evaluation", "mujoco", "torch", "numpy",
                    "eclipse-zenoh", "machine cores", "| ifs-time |", "- transfer weight: α = ",
+                   f"- embedding members: {EXPERIMENTS['pull'].embedding_members}\n",
                    "## Per seed", "| curve | seed 0 | seed 1 |"):
         assert needle in text
 
