@@ -1,0 +1,98 @@
+"""Compare settings run on the same seeds: a table of success and AUC, paired by seed.
+
+    python -m common.evaluation.variants runs/tune/button --baseline time --at 7 10 15
+
+Reads ``ROOT/<name>/seed<k>/results.json`` (the folders ``run_local.py --inproc --out`` writes;
+several roots may be given, a name in a later root replaces the earlier one) and prints a
+Markdown table: per setting, the seeds, the mean success at the given iterations and the AUC
+with 95% bootstrap intervals over seeds, and the AUC difference to the baseline paired by seed
+(over the seeds both ran). Only the seeds every setting ran are used, so that the rows compare
+like with like; seeds missing somewhere are named.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from common.evaluation.stats import bootstrap_ci, paired_auc_difference, summarize
+from common.results import RunResults, load_results
+
+
+def load_settings(roots: Sequence[Path]) -> dict[str, dict[int, RunResults]]:
+    """Every ``<root>/<name>/seed<k>/results.json``, by name then seed."""
+    out: dict[str, dict[int, RunResults]] = {}
+    for root in roots:
+        for folder in sorted(p for p in Path(root).iterdir() if p.is_dir()):
+            runs = {r.seed: r for r in map(load_results, sorted(folder.glob("seed*/results.json")))}
+            if runs:
+                out[folder.name] = runs
+    return out
+
+
+def _ci(mean: float, lo: float, hi: float, sign: str = "") -> str:
+    return f"{mean:{sign}.2f} [{lo:{sign}.2f}, {hi:{sign}.2f}]"
+
+
+def variants_table(settings: dict[str, dict[int, RunResults]], baseline: str,
+                   at: Sequence[int]) -> str:
+    """The Markdown table over the seeds common to every setting."""
+    if baseline not in settings:
+        raise ValueError(f"no setting {baseline!r}; have {', '.join(settings)}")
+    seeds = sorted(set.intersection(*(set(runs) for runs in settings.values())))
+    if not seeds:
+        raise ValueError("the settings share no seed")
+    sums = {name: summarize(name, [runs[s] for s in seeds]) for name, runs in settings.items()}
+    head = ["setting", "seeds", *(f"success @{i}" for i in at), "AUC",
+            f"AUC minus {baseline}, paired"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for name, runs in settings.items():
+        cells = [name, f"{len(seeds)}"]
+        for i in at:
+            cells.append(_ci(*bootstrap_ci(np.array([runs[s].success_rate[i - 1] for s in seeds]))))
+        s = sums[name]
+        cells.append(_ci(s.auc.mean, s.auc.lo, s.auc.hi))
+        diff = paired_auc_difference(sums[baseline], s) if name != baseline else None
+        cells.append(_ci(diff.mean, diff.lo, diff.hi, "+") if diff else "—")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _missing(settings: dict[str, dict[int, RunResults]]) -> list[str]:
+    every = set.union(*(set(runs) for runs in settings.values()))
+    return [f"{name} lacks seeds {sorted(every - set(runs))}"
+            for name, runs in settings.items() if every - set(runs)]
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m common.evaluation.variants",
+                                description=__doc__.splitlines()[0])
+    p.add_argument("roots", nargs="+", type=Path, help="folders of <setting>/seed<k>/results.json")
+    p.add_argument("--baseline", required=True, help="the setting the others are paired with")
+    p.add_argument("--at", nargs="+", type=int, default=[10, 15],
+                   help="iterations (1-based) whose mean success is shown (default 10 15)")
+    p.add_argument("--only", nargs="+", default=None,
+                   help="the settings to show, in this order (default: every one found)")
+    a = p.parse_args(argv)
+    settings = load_settings(a.roots)
+    if unknown := sorted(set(a.only or ()) - set(settings)):
+        print(f"error: no setting {', '.join(unknown)}", file=sys.stderr)
+        return 2
+    if a.only:
+        settings = {name: settings[name] for name in a.only}
+    try:
+        print(variants_table(settings, a.baseline, a.at), end="")
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    for line in _missing(settings):
+        print(f"note: {line}; left out of every row")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,48 @@
+"""The variants table: settings read from run folders, compared on their common seeds."""
+
+from pathlib import Path
+
+import pytest
+
+from common.evaluation.variants import load_settings, main, variants_table
+from common.results import RunResults, save_results
+
+
+def _write(root: Path, name: str, seed: int, curve: list[float]) -> None:
+    save_results(RunResults("pull", "ifs", "time", seed, curve, 20, 1.0),
+                 root / name / f"seed{seed}")
+
+
+def test_table_pairs_by_seed_and_keeps_only_common_seeds(tmp_path: Path, capsys) -> None:
+    for seed, level in ((0, 0.2), (1, 0.6), (2, 0.4)):
+        _write(tmp_path, "base", seed, [0.0, level, level])
+        _write(tmp_path, "better", seed, [0.0, level + 0.3, level + 0.3])
+    _write(tmp_path, "base", 3, [1.0, 1.0, 1.0])          # only the baseline ran seed 3
+    settings = load_settings([tmp_path])
+    assert sorted(settings["base"]) == [0, 1, 2, 3]
+    table = variants_table(settings, "base", at=[2])
+    rows = {line.split(" | ")[0].strip("| "): line for line in table.splitlines()[2:]}
+    assert "| 3 | 0.40 [" in rows["base"]                 # seed 3 left out of the mean
+    assert rows["better"].endswith("+0.20 [+0.20, +0.20] |")   # (2 × 0.3) / 3 per seed
+    assert rows["base"].endswith("— |")
+    assert main([str(tmp_path), "--baseline", "base", "--at", "2"]) == 0
+    assert "note: better lacks seeds [3]" in capsys.readouterr().out
+    assert main([str(tmp_path), "--baseline", "nope"]) == 2
+
+
+def test_a_later_root_replaces_a_setting_of_the_same_name(tmp_path: Path) -> None:
+    _write(tmp_path / "a", "x", 0, [0.0, 0.0])
+    _write(tmp_path / "b", "x", 0, [1.0, 1.0])
+    assert load_settings([tmp_path / "a", tmp_path / "b"])["x"][0].success_rate == [1.0, 1.0]
+    with pytest.raises(ValueError, match="share no seed"):
+        _write(tmp_path / "c", "y", 5, [0.0])
+        variants_table(load_settings([tmp_path / "a", tmp_path / "c"]), "x", at=[1])
+
+
+def test_only_chooses_settings_and_refuses_an_unknown_one(tmp_path: Path, capsys) -> None:
+    for name in ("a", "b", "c"):
+        _write(tmp_path, name, 0, [0.5])
+    assert main([str(tmp_path), "--baseline", "a", "--only", "a", "c", "--at", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "| c |" in out and "| b |" not in out
+    assert main([str(tmp_path), "--baseline", "a", "--only", "a", "zz"]) == 2
