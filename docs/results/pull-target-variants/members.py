@@ -1,7 +1,7 @@
-"""Compare pull's ``ifs`` target with one and with three embedding members on tuning seeds,
+"""Compare pull's ``ifs`` target with one, three and five embedding members on tuning seeds,
 from runs made by ``run_local.py`` (run from the repo root)::
 
-    for k in 1 3; do for s in 100 101 102 103 105 106 107 108 109 110 111 112 113 114 115 \\
+    for k in 1 3 5; do for s in 100 101 102 103 105 106 107 108 109 110 111 112 113 114 115 \\
             116 117 118 119; do
         python run_local.py --inproc --experiment pull --seed $s --iterations 20 \\
             --embedding-members $k --out runs/members/k$k/seed$s --cache runs/cache_members
