@@ -5,9 +5,9 @@
 Reads ``ROOT/<name>/seed<k>/results.json`` (the folders ``run_local.py --inproc --out`` writes;
 several roots may be given, a name in a later root replaces the earlier one) and prints a
 Markdown table: per setting, the seeds, the mean success at the given iterations and the AUC
-with 95% bootstrap intervals over seeds, and the AUC difference to the baseline paired by seed
-(over the seeds both ran). Only the seeds every setting ran are used, so that the rows compare
-like with like; seeds missing somewhere are named.
+with 95% bootstrap intervals over seeds, and the AUC difference to the baseline paired by seed.
+Only the seeds every setting ran are used, so that the rows compare like with like; seeds
+missing somewhere are named.
 """
 
 from __future__ import annotations
@@ -46,6 +46,9 @@ def variants_table(settings: dict[str, dict[int, RunResults]], baseline: str,
     seeds = sorted(set.intersection(*(set(runs) for runs in settings.values())))
     if not seeds:
         raise ValueError("the settings share no seed")
+    shortest = min(len(runs[s].success_rate) for runs in settings.values() for s in seeds)
+    if bad := [i for i in at if not 1 <= i <= shortest]:
+        raise ValueError(f"iterations {bad} outside 1..{shortest} (the shortest run)")
     sums = {name: summarize(name, [runs[s] for s in seeds]) for name, runs in settings.items()}
     head = ["setting", "seeds", *(f"success @{i}" for i in at), "AUC",
             f"AUC minus {baseline}, paired"]

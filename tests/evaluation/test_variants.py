@@ -28,6 +28,8 @@ def test_table_pairs_by_seed_and_keeps_only_common_seeds(tmp_path: Path, capsys)
     assert main([str(tmp_path), "--baseline", "base", "--at", "2"]) == 0
     assert "note: better lacks seeds [3]" in capsys.readouterr().out
     assert main([str(tmp_path), "--baseline", "nope"]) == 2
+    with pytest.raises(ValueError, match="outside 1..3"):
+        variants_table(settings, "base", at=[4])
 
 
 def test_a_later_root_replaces_a_setting_of_the_same_name(tmp_path: Path) -> None:
