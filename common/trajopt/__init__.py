@@ -18,7 +18,8 @@ _EXPORTS = {
     "DynamicsPriorGMM": "dynamics", "LinearDynamics": "dynamics", "fit_dynamics": "dynamics",
     "load_checkpoint": "io", "load_policies": "io", "resume": "io", "save_checkpoint": "io",
     "save_policies": "io",
-    "QuadraticCost": "lqr", "TrajOptError": "lqr", "kl_constrained_update": "lqr",
+    "IllConditionedError": "lqr", "QuadraticCost": "lqr", "TrajOptError": "lqr",
+    "kl_constrained_update": "lqr",
     "LinearGaussianPolicy": "policy", "init_lqr": "policy", "init_pd": "policy",
     "Env": "sampling", "NonFiniteSampleError": "sampling",
 }

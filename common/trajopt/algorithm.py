@@ -15,6 +15,7 @@ different costs each time (the live transfer reward).
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -34,6 +35,8 @@ from common.trajopt.lqr import (
 )
 from common.trajopt.policy import LinearGaussianPolicy, init_lqr, init_pd
 from common.trajopt.sampling import Env, NonFiniteSampleError, check_finite, sample_condition
+
+_LOG = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -324,6 +327,9 @@ class ILQG:
         target = c.kl_step * s.step_mult * self.env.T
         result = kl_constrained_update(base.cost, base.dynamics, base.policy, s.eta, target,
                                        c.eta_search)
+        if result.kept:
+            _LOG.warning("iteration %d, condition %d: no usable eta on this fit (ill-conditioned "
+                         "dynamics); the policy is kept for this iteration", self.iteration, m)
         s.previous = base
         s.policy, s.eta = result.policy, result.eta
         return result

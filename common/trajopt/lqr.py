@@ -27,6 +27,11 @@ class TrajOptError(RuntimeError):
     """The LQR update cannot produce a valid policy (NaN dynamics, hopeless conditioning)."""
 
 
+class IllConditionedError(TrajOptError):
+    """No ``η`` up to the largest leaves ``Q_uu`` positive definite although the dynamics and the
+    cost are finite: round-off grown backward through unstable fitted dynamics."""
+
+
 @dataclass(frozen=True, eq=False)
 class QuadraticCost:
     """The cost as ``½ zᵀCm z + cvᵀz + cc`` per step, ``z = [x; u]`` in absolute coordinates:
@@ -100,8 +105,8 @@ def _raise_hopeless(cost: QuadraticCost, dyn: LinearDynamics, max_eta: float) ->
         raise TrajOptError("NaNs or infs in the fitted dynamics: check the samples")
     if not all(np.all(np.isfinite(a)) for a in (cost.Cm, cost.cv, cost.cc)):
         raise TrajOptError("NaNs or infs in the cost model: check the cost expansion")
-    raise TrajOptError(f"no positive-definite Q_uu even for eta >= {max_eta:g}: check that the "
-                       "dynamics and the cost are reasonably well conditioned")
+    raise IllConditionedError(f"no positive-definite Q_uu even for eta >= {max_eta:g}: check "
+                              "that the dynamics and the cost are reasonably well conditioned")
 
 
 def forward(policy: LinearGaussianPolicy, dyn: LinearDynamics) -> tuple[np.ndarray, np.ndarray]:
@@ -169,14 +174,16 @@ class EtaSearch:
 
 @dataclass(frozen=True, eq=False)
 class LQRResult:
-    """One KL-constrained update: the policy, its ``η``, the achieved and target KL, and the
-    number of backward passes it took."""
+    """One KL-constrained update: the policy, its ``η``, the achieved and target KL, the
+    number of backward passes it took, and whether it ``kept`` the previous policy because no
+    ``η`` was usable."""
 
     policy: LinearGaussianPolicy
     eta: float
     kl: float
     target_kl: float
     tries: int
+    kept: bool = False
 
 
 def kl_constrained_update(
@@ -193,7 +200,9 @@ def kl_constrained_update(
     Returns the accepted update, or when the tries run out the closest one whose KL is below the
     target (else the last). With the bound slack even at ``min_eta``, that update is returned.
     An ``η`` too large for the backward pass (round-off through unstable fitted dynamics leaves
-    no positive-definite ``Q_uu``) caps the bracket: the search goes on below it.
+    no positive-definite ``Q_uu``) caps the bracket: the search goes on below it. When no ``η``
+    works at all, the update is a zero step: the previous policy, KL 0, ``kept`` set (NaNs in
+    the dynamics or the cost still raise :class:`TrajOptError`).
     """
     lo, hi = search.min_eta, search.max_eta
     lo_seen = hi_seen = False  # whether lo / hi are measured ηs or just the bracket's ends
@@ -202,9 +211,9 @@ def kl_constrained_update(
     for tries in range(1, search.max_tries + 1):
         try:
             policy, eta_used = backward(cost, dyn, prev, eta, search.del0, search.max_eta)
-        except TrajOptError:
-            if not lo_seen:  # no η at all has worked
-                raise
+        except IllConditionedError:
+            if not lo_seen:  # no η at all has worked (the pass itself raised η up to the cap)
+                return LQRResult(prev, eta, 0.0, target_kl, tries, kept=True)
             hi, hi_seen = eta, True
             eta = np.sqrt(lo * hi)
             continue

@@ -160,6 +160,21 @@ def test_eta_too_large_for_the_backward_pass_caps_the_search():
         assert np.all(np.isfinite(arr))
 
 
+def test_no_usable_eta_keeps_the_previous_policy():
+    # The same unstable problem, the search starting at the cap: every backward pass fails, so
+    # the update is a zero step (it used to raise and end the run: button tuning seed 109).
+    p = random_problem(40, dX, dU, seed=3)
+    p.A = 2.0 * p.A
+    prev, dyn = unit_policy(40, dX, dU, var=1e-2), p.dynamics()
+    res = kl_constrained_update(p.cost(), dyn, prev, EtaSearch().max_eta, target_kl=1.0)
+    assert res.kept and res.policy is prev and res.kl == 0.0
+    assert not kl_constrained_update(p.cost(), dyn, prev, 1.0, target_kl=1.0).kept
+    bad = p.dynamics()
+    bad.F[3, 0, 0] = np.nan
+    with pytest.raises(TrajOptError, match="NaN"):   # garbage in still stops the run
+        kl_constrained_update(p.cost(), bad, prev, EtaSearch().max_eta, target_kl=1.0)
+
+
 def test_step_adaptation_formula():
     assert adapt_step_mult(1.0, 1.0, 0.5) == pytest.approx(1.0)  # actual = half of predicted
     assert adapt_step_mult(1.0, 1.0, 1.0) == pytest.approx(5.0)  # model exact: grow, clipped
