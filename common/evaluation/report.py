@@ -133,7 +133,7 @@ def write_csv(rows: list[dict], path: Path) -> Path:
 
 
 def _iv(iv: Interval | None) -> str:
-    return "—" if iv is None else f"{iv.mean:.2f} [{iv.lo:.2f}, {iv.hi:.2f}]"
+    return "—" if iv is None else iv.text()
 
 
 def _n(v: int | None) -> str:

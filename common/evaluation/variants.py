@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from common.evaluation.stats import bootstrap_ci, paired_auc_difference, summarize
+from common.evaluation.stats import Interval, bootstrap_ci, paired_auc_difference, summarize
 from common.results import RunResults, load_results
 
 
@@ -32,10 +32,6 @@ def load_settings(roots: Sequence[Path]) -> dict[str, dict[int, RunResults]]:
             if runs:
                 out[folder.name] = runs
     return out
-
-
-def _ci(mean: float, lo: float, hi: float, sign: str = "") -> str:
-    return f"{mean:{sign}.2f} [{lo:{sign}.2f}, {hi:{sign}.2f}]"
 
 
 def variants_table(settings: dict[str, dict[int, RunResults]], baseline: str,
@@ -56,11 +52,11 @@ def variants_table(settings: dict[str, dict[int, RunResults]], baseline: str,
     for name, runs in settings.items():
         cells = [name, f"{len(seeds)}"]
         for i in at:
-            cells.append(_ci(*bootstrap_ci(np.array([runs[s].success_rate[i - 1] for s in seeds]))))
-        s = sums[name]
-        cells.append(_ci(s.auc.mean, s.auc.lo, s.auc.hi))
-        diff = paired_auc_difference(sums[baseline], s) if name != baseline else None
-        cells.append(_ci(diff.mean, diff.lo, diff.hi, "+") if diff else "—")
+            at_i = np.array([runs[s].success_rate[i - 1] for s in seeds])
+            cells.append(Interval(*map(float, bootstrap_ci(at_i))).text())
+        cells.append(sums[name].auc.text())
+        diff = paired_auc_difference(sums[baseline], sums[name]) if name != baseline else None
+        cells.append(diff.text("+") if diff else "—")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

@@ -22,12 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from common.evaluation.stats import bootstrap_ci, paired_auc_difference, summarize
+from common.evaluation.stats import Interval, bootstrap_ci, paired_auc_difference, summarize
 from common.results import load_results
-
-
-def _ci(mean: float, lo: float, hi: float, sign: str = "") -> str:
-    return f"{mean:{sign}.2f} [{lo:{sign}.2f}, {hi:{sign}.2f}]"
 
 
 def main() -> None:
@@ -43,12 +39,13 @@ def main() -> None:
         summaries[kdir.name] = summarize(kdir.name, runs)
     base = summaries["k1"]
     for name, s in summaries.items():
-        at = {i: bootstrap_ci(np.array([c[i - 1] for c in curves[name].values()]))
+        at = {i: Interval(*map(float, bootstrap_ci(np.array([c[i - 1]
+                                                             for c in curves[name].values()]))))
               for i in (10, 15)}
         diff = paired_auc_difference(base, s) if name != "k1" else None
-        print(f"{name}: {len(s.seeds)} seeds, @10 {_ci(*at[10])}, @15 {_ci(*at[15])}, "
-              f"AUC {_ci(s.auc.mean, s.auc.lo, s.auc.hi)}"
-              + (f", AUC minus k1 paired {_ci(diff.mean, diff.lo, diff.hi, '+')}" if diff else ""))
+        print(f"{name}: {len(s.seeds)} seeds, @10 {at[10].text()}, @15 {at[15].text()}, "
+              f"AUC {s.auc.text()}"
+              + (f", AUC minus k1 paired {diff.text('+')}" if diff else ""))
         print("   per seed @15: " + " ".join(f"{k}:{v[14]:.2f}" for k, v in curves[name].items()))
     a.out.write_text(json.dumps(curves, indent=1) + "\n")
 
