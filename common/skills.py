@@ -2,10 +2,15 @@
 "optimal" trajectories they produce, cached on disk so that a second run reuses them.
 
 Both the in-process experiment and the source/target services learn proxy skills (and the
-source its test skill) through :func:`learn_skill`. A cache entry is a folder named by a hash of
-the :class:`SkillSpec`; it holds ``demos.npz`` (the trajectories), ``policies.npz`` (the final
-linear-Gaussian policies; both read without pickle) and ``skill.json`` (the spec, the
-per-iteration success and cost). ``policies.npz`` is written last and marks a complete entry.
+source its test skill) through :func:`learn_skill`. A skill's demonstrations come, per
+condition, from the policy that did best on that condition: the iteration whose episodes
+succeeded most often (the final policies, drawn once more as demos, win ties), so that a late
+iLQG step that loses a condition does not leave the source with failed demonstrations.
+
+A cache entry is a folder named by a hash of the :class:`SkillSpec`; it holds ``demos.npz``
+(the trajectories), ``policies.npz`` (the chosen linear-Gaussian policies; both read without
+pickle) and ``skill.json`` (the spec, the per-iteration success and cost, the iteration each
+condition's demos come from). ``policies.npz`` is written last and marks a complete entry.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ import ast
 import functools
 import hashlib
 import json
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -29,7 +35,7 @@ from common.trajopt.policy import LinearGaussianPolicy
 from common.trajopt.sampling import sample_condition
 from common.versions import SKILL_PACKAGES, package_versions
 
-SKILL_FORMAT = 2
+SKILL_FORMAT = 3
 
 
 _ROOT = Path(__file__).resolve().parent.parent
@@ -84,7 +90,7 @@ class SkillSpec:
         cost: the cost kind it learns from (``shaped`` for every known skill).
         conditions: the task conditions trained (one policy each).
         iterations: iLQG iterations.
-        demos: trajectories kept per condition, sampled from the final policies.
+        demos: trajectories kept per condition, from each condition's best policy.
         seed: seed of the optimiser and of the demos' noise.
         T: episode length.
         ilqg: the optimiser's hyper-parameters (its seed is replaced by ``seed``); default: the
@@ -118,7 +124,8 @@ class SkillSpec:
 @dataclass(frozen=True, eq=False)
 class Skill:
     """A learned skill: per condition, the full states ``[N, T, dX]`` and actions of its demos,
-    whether each succeeded, the training curve, and the final policies."""
+    whether each succeeded, the training curve, the policies the demos came from, and the
+    iteration of each (``spec.iterations``: the final policies)."""
 
     spec: SkillSpec
     X: dict[int, np.ndarray]
@@ -127,6 +134,7 @@ class Skill:
     success_curve: tuple[float, ...]
     cost_curve: tuple[float, ...]
     policies: dict[int, LinearGaussianPolicy]
+    demo_iterations: dict[int, int]
 
     @property
     def success_rate(self) -> float:
@@ -146,39 +154,77 @@ def learn_skill(spec: SkillSpec, cache_dir: Path | None = None,
     opt = ILQG(env, spec.conditions, replace(base, seed=spec.seed))
     costs = {m: env.cost(spec.cost, m) for m in spec.conditions}
     logs: list[IterationLog] = []
+    best = _BestDemos(env, spec.demos)
     for _ in range(spec.iterations):
-        logs.append(opt.iterate(costs))
+        policies, t0 = opt.policies, time.perf_counter()
+        samples = opt.sample()
+        logs.append(opt.update(samples, costs, sample_s=time.perf_counter() - t0))
+        best.offer(logs[-1].iteration, policies, samples)
         say(f"{spec.robot}/{spec.task} iteration {logs[-1].iteration + 1}/{spec.iterations}: "
             f"success {logs[-1].success_rate:.2f}, cost {logs[-1].cost:.3g}")
-    skill = _demos(env, opt, spec, logs)
+    best.offer(spec.iterations, opt.policies, rollouts(env, opt.policies, spec, spec.demos))
+    skill = best.skill(spec, logs, lambda m, pol: rollouts(env, {m: pol}, spec, spec.demos)[m])
     if entry is not None:
         _save(entry, skill)
     return skill
 
 
-def _demos(env, opt: ILQG, spec: SkillSpec, logs: list[IterationLog]) -> Skill:
-    """Sample the final policies ``spec.demos`` times per condition."""
-    policies = opt.policies
-    samples = rollouts(env, policies, spec, spec.demos)
-    X = {m: np.stack([tr.X for tr in samples[m]]) for m in spec.conditions}
-    U = {m: np.stack([tr.U for tr in samples[m]]) for m in spec.conditions}
-    ok = {m: np.array([env.success(tr) for tr in samples[m]]) for m in spec.conditions}
-    return Skill(spec, X, U, ok, tuple(lg.success_rate for lg in logs),
-                 tuple(lg.cost for lg in logs), policies)
+@dataclass
+class _Candidate:
+    iteration: int
+    policy: LinearGaussianPolicy
+    episodes: list[Trajectory]
+    successes: np.ndarray
+
+
+class _BestDemos:
+    """Per condition, the policy whose episodes succeeded most often so far (a later one wins a
+    tie), with those episodes: the skill's demos come from it."""
+
+    def __init__(self, env, demos: int) -> None:
+        self.env, self.demos = env, demos
+        self.best: dict[int, _Candidate] = {}
+
+    def offer(self, iteration: int, policies: Mapping[int, LinearGaussianPolicy],
+              episodes: Mapping[int, list[Trajectory]]) -> None:
+        """Episodes of ``iteration``'s policies (``policies[m]`` produced ``episodes[m]``)."""
+        for m, eps in episodes.items():
+            ok = np.array([self.env.success(tr) for tr in eps], dtype=bool)
+            held = self.best.get(m)
+            if held is None or ok.mean() >= held.successes.mean():
+                self.best[m] = _Candidate(iteration, policies[m], list(eps), ok)
+
+    def skill(self, spec: SkillSpec, logs: list[IterationLog],
+              draw: Callable[[int, LinearGaussianPolicy], list[Trajectory]]) -> Skill:
+        """The skill made of each condition's best candidate; a candidate with another number
+        of episodes than ``demos`` (the optimiser's ``num_samples`` differs) is drawn again
+        with ``draw``."""
+        for m, c in self.best.items():
+            if len(c.episodes) != self.demos:
+                eps = draw(m, c.policy)
+                ok = np.array([self.env.success(tr) for tr in eps], dtype=bool)
+                self.best[m] = _Candidate(c.iteration, c.policy, eps, ok)
+        chosen = {m: self.best[m] for m in spec.conditions}
+        return Skill(spec, {m: np.stack([tr.X for tr in c.episodes]) for m, c in chosen.items()},
+                     {m: np.stack([tr.U for tr in c.episodes]) for m, c in chosen.items()},
+                     {m: c.successes for m, c in chosen.items()},
+                     tuple(lg.success_rate for lg in logs), tuple(lg.cost for lg in logs),
+                     {m: c.policy for m, c in chosen.items()},
+                     {m: c.iteration for m, c in chosen.items()})
 
 
 def rollouts(env, policies: Mapping[int, LinearGaussianPolicy], spec: SkillSpec, n: int,
              seed_offset: int = 0) -> dict[int, list[Trajectory]]:
-    """``n`` noisy episodes of each condition's policy; ``seed_offset`` > 0 draws episodes that
-    no demo used (held-out trajectories for diagnostics)."""
+    """``n`` noisy episodes of each condition's policy in ``policies``; ``seed_offset`` > 0
+    draws episodes that no demo used (held-out trajectories for diagnostics)."""
     smooth = (config_for(env) if spec.ilqg is None else spec.ilqg).noise_smooth_sigma
-    return {m: sample_condition(env, policies[m], m, n, spec.seed + seed_offset,
-                                spec.iterations, smooth) for m in spec.conditions}
+    return {m: sample_condition(env, pol, m, n, spec.seed + seed_offset, spec.iterations, smooth)
+            for m, pol in policies.items()}
 
 
 def heldout_rollouts(skill: Skill, n: int, seed_offset: int = 1000
                      ) -> dict[int, list[Trajectory]]:
-    """Fresh episodes of a skill's final policies, with noise no demo used."""
+    """Fresh episodes of a skill's policies, with noise no demo used."""
     env = make_env(skill.spec.robot, skill.spec.task, T=skill.spec.T)
     return rollouts(env, skill.policies, skill.spec, n, seed_offset)
 
@@ -190,7 +236,8 @@ def _save(entry: Path, skill: Skill) -> None:
         arrays.update({f"X{m}": skill.X[m], f"U{m}": skill.U[m], f"ok{m}": skill.success[m]})
     np.savez(entry / "demos.npz", format=np.array(SKILL_FORMAT), **arrays)
     meta = {"format": SKILL_FORMAT, "spec": asdict(skill.spec),
-            "success_curve": skill.success_curve, "cost_curve": skill.cost_curve}
+            "success_curve": skill.success_curve, "cost_curve": skill.cost_curve,
+            "demo_iterations": {str(m): i for m, i in skill.demo_iterations.items()}}
     (entry / "skill.json").write_text(json.dumps(meta, indent=2, default=str) + "\n")
     save_policies(entry / "policies.npz", skill.policies)
 
@@ -204,4 +251,5 @@ def _load(entry: Path, spec: SkillSpec) -> Skill:
         U = {m: f[f"U{m}"] for m in spec.conditions}
         ok = {m: f[f"ok{m}"].astype(bool) for m in spec.conditions}
     return Skill(spec, X, U, ok, tuple(meta["success_curve"]), tuple(meta["cost_curve"]),
-                 load_policies(entry / "policies.npz"))
+                 load_policies(entry / "policies.npz"),
+                 {int(m): int(i) for m, i in meta["demo_iterations"].items()})
