@@ -2,11 +2,13 @@
 in condition 7 (−40°) against the source's demonstration (run from the repo root)::
 
     python docs/results/pull-cond7-diagnosis/per_condition.py --seeds 100 101 102 103 105 \\
-        [--samples 12] [--reach-all-conditions] [--norm-transfer] --out DIR --cache DIR
+        [--samples 12] [--reach-all-conditions] [--norm-transfer] [--show-condition 7] \\
+        --out DIR --cache DIR
 
 Writes ``DIR/seed<k>/results.json`` (the run's results, as ``run_local.py --inproc`` writes them)
 and ``DIR/seed<k>/per_condition.json`` (the share of successful samples per condition and
-iteration), and prints both with the end effector's path in condition 7 at the last iteration.
+iteration), and prints both with the end effector's path in one condition (``--show-condition``,
+default 7) at the last iteration.
 ``--reach-all-conditions`` trains the reach proxy skills on all eight reach conditions instead
 of the four training ones, and ``--norm-transfer`` makes the transfer cost the paper's
 α‖g(s_T) − f̄‖ / √spread(f̄) (smoothed: √(ε + ‖·‖²), ε = 1e-4 · spread) instead of
@@ -100,13 +102,14 @@ def run_seed(args: argparse.Namespace, seed: int, rec: Recorder) -> None:
     print(f"seed {seed}: " + " ".join(f"{x:.2f}" for x in res.success_rate))
     for m in env.test_conditions:
         print(f"  condition {m}: " + " ".join(f"{row[str(m)]:.1f}" for row in per))
-    print(f"  condition 7, last iteration, target ee at steps {STEPS}: "
-          f"{path(rec.samples[-1][7][0])}")
+    c = args.show_condition
+    print(f"  condition {c}, last iteration, target ee at steps {STEPS}: "
+          f"{path(rec.samples[-1][c][0])}")
     src_env = cfg.make_env("arm3", "pull")
-    demo = sample_condition(src_env, pipeline.source_test_skill(cfg).policies[7], 7, 1, 0, 0,
+    demo = sample_condition(src_env, pipeline.source_test_skill(cfg).policies[c], c, 1, 0, 0,
                             2.0)[0]
-    via, hook = (np.round(src_env.marker(k, 7)[:2], 3) for k in ("via", "hook"))
-    print(f"  condition 7, source demo ee: {path(demo)}; markers via {via}, hook {hook}")
+    via, hook = (np.round(src_env.marker(k, c)[:2], 3) for k in ("via", "hook"))
+    print(f"  condition {c}, source demo ee: {path(demo)}; markers via {via}, hook {hook}")
 
 
 def main() -> None:
@@ -116,6 +119,8 @@ def main() -> None:
     p.add_argument("--iterations", type=int, default=20)
     p.add_argument("--reach-all-conditions", action="store_true")
     p.add_argument("--norm-transfer", action="store_true")
+    p.add_argument("--show-condition", type=int, default=7, choices=(4, 5, 6, 7),
+                   help="the held-out condition whose end-effector path is printed")
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--cache", type=Path, required=True)
     args = p.parse_args()
