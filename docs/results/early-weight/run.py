@@ -1,0 +1,66 @@
+"""``run_local.py --inproc`` with the transfer cost weighted more in the first steps of the
+episode (run from the repo root)::
+
+    python docs/results/early-weight/run.py --early-weight 3 --early-fraction 0.3 \\
+        --experiment pull --seed 100 --iterations 20 --out runs/early/seed100 --cache runs/cache
+
+Every option of ``run_local.py`` is taken as is. The transfer cost of every step before
+``--early-fraction`` · T is multiplied by ``--early-weight``; the rest of the episode and the
+sparse cost are unchanged. It replaces ``common.pipeline.transfer_cost`` in this process and
+changes nothing else; the product has no such option.
+"""
+
+from __future__ import annotations
+
+from common.threads import limit_threads
+
+limit_threads()
+
+import argparse  # noqa: E402
+import shlex  # noqa: E402
+import sys  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from common import inproc, pipeline  # noqa: E402
+from common.costs import Cost, CostExpansion  # noqa: E402
+from common.experiment import add_run_args, run_config_from_args  # noqa: E402
+from common.trajectory import Trajectory  # noqa: E402
+
+
+class EarlyWeighted:
+    """``inner``'s expansion with each step's terms multiplied by ``weights[t]``."""
+
+    def __init__(self, inner: Cost, weight: float, fraction: float) -> None:
+        self.inner, self.weight, self.fraction = inner, weight, fraction
+
+    def expand(self, traj: Trajectory) -> CostExpansion:
+        e = self.inner.expand(traj)
+        w = np.where(np.arange(traj.T) < self.fraction * traj.T, self.weight, 1.0)
+        return CostExpansion(w * e.l, w[:, None] * e.lx, w[:, None] * e.lu,
+                             w[:, None, None] * e.lxx, w[:, None, None] * e.luu,
+                             w[:, None, None] * e.lux)
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--early-weight", type=float, required=True)
+    p.add_argument("--early-fraction", type=float, required=True)
+    add_run_args(p)
+    ns = p.parse_args()
+    if ns.early_weight <= 0 or not 0 < ns.early_fraction <= 1:
+        p.error("--early-weight must be > 0 and --early-fraction in (0, 1]")
+    product = pipeline.transfer_cost
+
+    def transfer_cost(*args, **kwargs):
+        return EarlyWeighted(product(*args, **kwargs), ns.early_weight, ns.early_fraction)
+
+    pipeline.transfer_cost = transfer_cost
+    cfg = run_config_from_args(ns)
+    command = shlex.join(["python", "docs/results/early-weight/run.py", *sys.argv[1:]])
+    inproc.run_inproc(cfg, say=lambda msg: print(msg, flush=True), command=command)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
