@@ -187,6 +187,13 @@ def _fail(where: str, why: str) -> WireError:
     return WireError(f"{where}: {why}")
 
 
+def _within(value: int | float, lo: int | float, hi: int | float, where: str) -> int | float:
+    """``value`` if it lies in [lo, hi], else a WireError."""
+    if not lo <= value <= hi:
+        raise _fail(where, f"{value} outside [{lo}, {hi}]")
+    return value
+
+
 def _type_name(value: Any) -> str:
     return type(value).__name__
 
@@ -223,9 +230,7 @@ class _Int:
             value = int(value)
         if not isinstance(value, int) or isinstance(value, bool):
             raise _fail(where, f"expected int, got {_type_name(value)}")
-        if not self.lo <= value <= self.hi:
-            raise _fail(where, f"{value} outside [{self.lo}, {self.hi}]")
-        return value
+        return _within(value, self.lo, self.hi, where)
 
     unpack = pack
 
@@ -257,9 +262,7 @@ class _Float:
         value = float(value)
         if not math.isfinite(value):
             raise _fail(where, f"{value} is not finite")
-        if not self.lo <= value <= self.hi:
-            raise _fail(where, f"{value} outside [{self.lo}, {self.hi}]")
-        return value
+        return _within(value, self.lo, self.hi, where)
 
     unpack = pack
 
