@@ -24,8 +24,7 @@ tendon arm's pull states to the source pull state whose end effector is nearest 
 state of the condition; ``reach_ratio`` is ``embedding_quality``'s time-paired figure on held-out
 reach episodes (small: paired states are close in the space), ``reach_matched_ratio`` the
 end-effector-matched figure on them (the same measure as ``matched_ratio``, where the embedding
-was trained). A diagnostic, not an option of
-the product: it changes nothing.
+was trained). A diagnostic, not an option of the product: it changes nothing.
 """
 
 from __future__ import annotations
@@ -105,6 +104,7 @@ def reach_matched_ratio(emb, source: Skill, target: Skill, seed: int) -> float:
 
 
 def seed_rows(seed: int, cache: Path, reach_all: bool = False) -> list[dict]:
+    """The figures of one seed, one row per held-out condition (printed as they come)."""
     cfg = RunConfig(experiment="pull", method="ifs", seed=seed, cache=cache)
     proxies = reach_on_all_conditions if reach_all else proxy_skills
     source, target = proxies(cfg, "arm3"), proxies(cfg, "tendon3")
