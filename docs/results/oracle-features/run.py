@@ -1,0 +1,149 @@
+"""``run_local.py --inproc`` with an *oracle* feature space instead of a learned one: f and g
+map each robot's agent state to its end effector's position in the plane (run from the repo
+root)::
+
+    python docs/results/oracle-features/run.py --experiment pull --seed 100 --iterations 20 \\
+        --out runs/oracle/seed100 --cache runs/cache_oracle
+
+The maps are small MLPs (joint angles or tendon lengths → hand position; velocities are not
+used) fitted by regression on random configurations of each arm, drawn uniformly within its
+joint ranges and read off the simulator: privileged knowledge that the paper's method does not
+have, covering the whole workspace rather than the proxies' paths. Everything else is the run's
+(``ifs``'s slot is taken by the oracle: same transfer cost, same α and scale, same source
+demonstrations). It asks how far tracking the source's demonstrations can take the target when
+the feature space is as good as a hand-designed one can be: if it does not beat the learned
+space, the feature space is not what holds pull back. Not an option of the product.
+"""
+
+from __future__ import annotations
+
+from common.threads import limit_threads
+
+limit_threads()
+
+import argparse  # noqa: E402
+import shlex  # noqa: E402
+import sys  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from common import inproc  # noqa: E402
+from common.envs import make_env  # noqa: E402
+from common.experiment import add_run_args, run_config_from_args  # noqa: E402
+
+SAMPLES = 20000
+STEPS = 4000
+
+
+def hand_samples(robot: str, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Agent positions ``[n, d]`` (joint angles, or tendon lengths for tendon3) and hand
+    positions ``[n, 2]`` of random configurations within the robot's joint ranges."""
+    env = make_env(robot, "pull")
+    m, d = env.model, env.data
+    joints = [m.joint(name) for name in env.robot_spec.joints]
+    qadr = [int(j.qposadr[0]) for j in joints]
+    tendon = env.robot_spec.actuation == "tendon"
+    pos, hand = [], []
+    for _ in range(SAMPLES):
+        for j in joints:
+            lo, hi = j.range if j.range[1] > j.range[0] else (-np.pi, np.pi)
+            d.qpos[j.qposadr] = rng.uniform(lo, hi)
+        mujoco.mj_fwdPosition(m, d)
+        pos.append(np.array(d.ten_length[: len(joints)] if tendon else d.qpos[qadr]))
+        hand.append(d.site("ee").xpos[:2].copy())
+    return np.array(pos), np.array(hand)
+
+
+def fit_map(x: np.ndarray, y: np.ndarray, seed: int) -> torch.nn.Module:
+    """An MLP from ``x`` to ``y`` (inputs standardised inside), by Adam on squared error."""
+    torch.manual_seed(seed)
+    mu, sd = x.mean(0), x.std(0)
+    net = torch.nn.Sequential(torch.nn.Linear(x.shape[1], 128), torch.nn.Tanh(),
+                              torch.nn.Linear(128, 128), torch.nn.Tanh(),
+                              torch.nn.Linear(128, 2)).double()
+    opt = torch.optim.Adam(net.parameters(), lr=3e-3)
+    X, Y = torch.from_numpy((x - mu) / sd), torch.from_numpy(y)
+    g = torch.Generator().manual_seed(seed)
+    for _ in range(STEPS):
+        idx = torch.randint(len(X), (512,), generator=g)
+        loss = ((net(X[idx]) - Y[idx]) ** 2).mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    mu_t, sd_t = torch.from_numpy(mu), torch.from_numpy(sd)
+    return lambda s: net((s - mu_t) / sd_t)
+
+
+@dataclass(frozen=True, eq=False)
+class OracleEmbedding:
+    """f, g: agent state (positions first) → hand position, through the fitted maps."""
+
+    f_map: object
+    g_map: object
+    d_S: int
+    d_T: int
+    method: str = "ifs"
+
+    @property
+    def feature_dim(self) -> int:
+        return 2
+
+    @property
+    def meta(self) -> dict:
+        return {"method": "oracle-hand"}
+
+    def f_torch(self, x: torch.Tensor) -> torch.Tensor:
+        return self.f_map(x[..., : self.d_S // 2])
+
+    def g_torch(self, x: torch.Tensor) -> torch.Tensor:
+        return self.g_map(x[..., : self.d_T // 2])
+
+    def f(self, s: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return self.f_torch(torch.from_numpy(np.asarray(s, dtype=np.float64))).numpy()
+
+    def g(self, s: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return self.g_torch(torch.from_numpy(np.asarray(s, dtype=np.float64))).numpy()
+
+    def to_params(self) -> dict:
+        raise NotImplementedError("the oracle is not sent anywhere")
+
+
+@dataclass(frozen=True)
+class _Fit:
+    embedding: OracleEmbedding
+
+
+def oracle(seed: int) -> OracleEmbedding:
+    """Fit both maps (and print their held-out error)."""
+    maps, dims = [], []
+    for k, robot in enumerate(("arm3", "tendon3")):
+        x, y = hand_samples(robot, np.random.default_rng([seed, k]))
+        n = len(x) * 9 // 10
+        net = fit_map(x[:n], y[:n], seed + k)
+        with torch.no_grad():
+            err = net(torch.from_numpy(x[n:])).numpy() - y[n:]
+        print(f"oracle map {robot}: held-out RMSE {np.sqrt((err ** 2).sum(1).mean()):.4f} m",
+              flush=True)
+        maps.append(net)
+        dims.append(2 * x.shape[1])
+    return OracleEmbedding(maps[0], maps[1], dims[0], dims[1])
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    add_run_args(p)
+    cfg = run_config_from_args(p.parse_args())
+    emb = oracle(cfg.seed)
+    inproc.learn_embedding = lambda *args, **kwargs: _Fit(emb)
+    command = shlex.join(["python", "docs/results/oracle-features/run.py", *sys.argv[1:]])
+    inproc.run_inproc(cfg, say=lambda msg: print(msg, flush=True), command=command)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
