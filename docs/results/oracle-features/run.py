@@ -5,6 +5,8 @@ root)::
     python docs/results/oracle-features/run.py --experiment pull --seed 100 --iterations 20 \\
         --out runs/oracle/seed100 --cache runs/cache_oracle
 
+(``--experiment button`` likewise: arm3 and arm4, the maps fitted in the button task's model.)
+
 The maps are small MLPs (joint angles or tendon lengths → hand position; velocities are not
 used) fitted by regression on random configurations of each arm, drawn uniformly within its
 joint ranges and read off the simulator: privileged knowledge that the paper's method does not
@@ -32,16 +34,18 @@ import torch  # noqa: E402
 
 from common import inproc  # noqa: E402
 from common.envs import make_env  # noqa: E402
-from common.experiment import add_run_args, run_config_from_args  # noqa: E402
+from common.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
 
 SAMPLES = 20000
 STEPS = 4000
 
 
-def hand_samples(robot: str, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def hand_samples(robot: str, task: str, rng: np.random.Generator
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """Agent positions ``[n, d]`` (joint angles, or tendon lengths for tendon3) and hand
-    positions ``[n, 2]`` of random configurations within the robot's joint ranges."""
-    env = make_env(robot, "pull")
+    positions ``[n, 2]`` of random configurations within the robot's joint ranges (in the
+    model of ``task``; the task's objects do not move the hand)."""
+    env = make_env(robot, task)
     m, d = env.model, env.data
     joints = [m.joint(name) for name in env.robot_spec.joints]
     qadr = [int(j.qposadr[0]) for j in joints]
@@ -118,13 +122,14 @@ class _Fit:
     embedding: OracleEmbedding
 
 
-def oracle(seed: int) -> OracleEmbedding:
-    """Fit both maps (and print their held-out error)."""
+def oracle(cfg: RunConfig) -> OracleEmbedding:
+    """Fit both robots' maps (and print their held-out error)."""
     maps, dims = [], []
-    for k, robot in enumerate(("arm3", "tendon3")):
-        x, y = hand_samples(robot, np.random.default_rng([seed, k]))
+    spec = cfg.spec
+    for k, robot in enumerate((spec.source_robot, spec.target_robot)):
+        x, y = hand_samples(robot, spec.test_task, np.random.default_rng([cfg.seed, k]))
         n = len(x) * 9 // 10
-        net = fit_map(x[:n], y[:n], seed + k)
+        net = fit_map(x[:n], y[:n], cfg.seed + k)
         with torch.no_grad():
             err = net(torch.from_numpy(x[n:])).numpy() - y[n:]
         print(f"oracle map {robot}: held-out RMSE {np.sqrt((err ** 2).sum(1).mean()):.4f} m",
@@ -138,7 +143,7 @@ def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     add_run_args(p)
     cfg = run_config_from_args(p.parse_args())
-    emb = oracle(cfg.seed)
+    emb = oracle(cfg)
     inproc.learn_embedding = lambda *args, **kwargs: _Fit(emb)
     command = shlex.join(["python", "docs/results/oracle-features/run.py", *sys.argv[1:]])
     inproc.run_inproc(cfg, say=lambda msg: print(msg, flush=True), command=command)
