@@ -26,6 +26,7 @@ limit_threads()
 import argparse  # noqa: E402
 import shlex  # noqa: E402
 import sys  # noqa: E402
+from collections.abc import Callable  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
 
 import mujoco  # noqa: E402
@@ -61,7 +62,7 @@ def hand_samples(robot: str, task: str, rng: np.random.Generator
     return np.array(pos), np.array(hand)
 
 
-def fit_map(x: np.ndarray, y: np.ndarray, seed: int) -> torch.nn.Module:
+def fit_map(x: np.ndarray, y: np.ndarray, seed: int) -> Callable[[torch.Tensor], torch.Tensor]:
     """An MLP from ``x`` to ``y`` (inputs standardised inside), by Adam on squared error."""
     torch.manual_seed(seed)
     mu, sd = x.mean(0), x.std(0)
@@ -85,8 +86,8 @@ def fit_map(x: np.ndarray, y: np.ndarray, seed: int) -> torch.nn.Module:
 class OracleEmbedding:
     """f, g: agent state (positions first) → hand position, through the fitted maps."""
 
-    f_map: object
-    g_map: object
+    f_map: Callable[[torch.Tensor], torch.Tensor]
+    g_map: Callable[[torch.Tensor], torch.Tensor]
     d_S: int
     d_T: int
     method: str = "ifs"
