@@ -13,8 +13,8 @@ joint ranges and read off the simulator: privileged knowledge that the paper's m
 have, covering the whole workspace rather than the proxies' paths. Everything else is the run's
 (``ifs``'s slot is taken by the oracle: same transfer cost, same α and scale, same source
 demonstrations). It asks how far tracking the source's demonstrations can take the target when
-the feature space is as good as a hand-designed one can be: if it does not beat the learned
-space, the feature space is not what holds pull back. Not an option of the product.
+the feature space knows where the hand is everywhere: if it does not beat the learned space,
+the feature space is not what holds pull back. Not an option of the product.
 """
 
 from __future__ import annotations
@@ -34,6 +34,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from common import inproc  # noqa: E402
+from common.embedding.embedding import _numpy_apply  # noqa: E402
 from common.envs import make_env  # noqa: E402
 from common.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
 
@@ -107,12 +108,10 @@ class OracleEmbedding:
         return self.g_map(x[..., : self.d_T // 2])
 
     def f(self, s: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            return self.f_torch(torch.from_numpy(np.asarray(s, dtype=np.float64))).numpy()
+        return _numpy_apply(self.f_torch, s)
 
     def g(self, s: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            return self.g_torch(torch.from_numpy(np.asarray(s, dtype=np.float64))).numpy()
+        return _numpy_apply(self.g_torch, s)
 
     def to_params(self) -> dict:
         raise NotImplementedError("the oracle is not sent anywhere")
