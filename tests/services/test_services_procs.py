@@ -95,7 +95,10 @@ def test_learner_killed_and_restarted_then_a_late_target(run_cfg, router, run_id
         learner.expect("embedding-learner up", START_S)
         source = start("services.source_agent")
         target = start("services.target_agent")
-        learner.expect_text("holds 1/24")
+        learner.expect_text("holds 1/24")  # the target's proxies arrive
+        # The source must have seen the learner before it can see it go: its liveliness
+        # history once missed the token (CI, 2026-12-17), which the next query then finds.
+        source.expect_text("peer joined embedding-learner")
         learner.kill()
         learner.wait()
         source.expect_text("peer left embedding-learner")
