@@ -155,25 +155,31 @@ def summarize(files: list[Path], outcomes: Path | None) -> None:
         for m in sorted({r["condition"] for r in rows}):
             sel = [r for r in rows if r["condition"] == m]
             print(f"  condition {m}: " + ", ".join(f"{k} {_mean(sel, k):.3f}" for k in keys))
-        if outcomes is None:
-            continue
-        success = {}
-        for r in rows:
-            per = json.loads((outcomes / f"seed{r['seed']}" / "per_condition.json").read_text())
-            success[r["seed"], r["condition"]] = np.mean([it[str(r["condition"])]
-                                                          for it in per[10:15]])
-        ok = np.array([success[r["seed"], r["condition"]] for r in rows])
-        rng = np.random.default_rng(0)
-        for k in keys:
-            v = np.array([r[k] for r in rows])
-            fail = ok < 0.5
-            diff = v[fail].mean() - v[~fail].mean()
-            perm = [rng.permutation(v) for _ in range(20000)]
-            p = np.mean([x[fail].mean() - x[~fail].mean() >= diff for x in perm])
-            rho = np.corrcoef(np.argsort(np.argsort(v)), np.argsort(np.argsort(ok)))[0, 1]
-            print(f"  {k}: failing cells ({fail.sum()}) {v[fail].mean():.3f}, others "
-                  f"{v[~fail].mean():.3f}, difference {diff:+.3f} (one-sided p {p:.3f}); "
-                  f"rank correlation with success {rho:+.2f}")
+        if outcomes is not None:
+            against_outcomes(rows, keys, outcomes)
+
+
+def against_outcomes(rows: list[dict], keys: tuple[str, ...], outcomes: Path) -> None:
+    """Set each figure of ``keys`` against the ``ifs`` target's outcome per cell (mean success
+    of iterations 11-15 in ``outcomes/seed<k>/per_condition.json``): cells below 0.5 against
+    the others, a one-sided permutation test of the difference, the rank correlation."""
+    success = {}
+    for r in rows:
+        per = json.loads((outcomes / f"seed{r['seed']}" / "per_condition.json").read_text())
+        success[r["seed"], r["condition"]] = np.mean([it[str(r["condition"])]
+                                                      for it in per[10:15]])
+    ok = np.array([success[r["seed"], r["condition"]] for r in rows])
+    rng = np.random.default_rng(0)
+    for k in keys:
+        v = np.array([r[k] for r in rows])
+        fail = ok < 0.5
+        diff = v[fail].mean() - v[~fail].mean()
+        perm = [rng.permutation(v) for _ in range(20000)]
+        p = np.mean([x[fail].mean() - x[~fail].mean() >= diff for x in perm])
+        rho = np.corrcoef(np.argsort(np.argsort(v)), np.argsort(np.argsort(ok)))[0, 1]
+        print(f"  {k}: failing cells ({fail.sum()}) {v[fail].mean():.3f}, others "
+              f"{v[~fail].mean():.3f}, difference {diff:+.3f} (one-sided p {p:.3f}); "
+              f"rank correlation with success {rho:+.2f}")
 
 
 def _mean(rows: list[dict], key: str) -> float:
