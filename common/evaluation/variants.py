@@ -3,7 +3,8 @@
     python -m common.evaluation.variants runs/tune/button --baseline time --at 7 10 15
 
 Reads ``ROOT/<name>/seed<k>/results.json`` (the folders ``run_local.py --inproc --out`` writes;
-several roots may be given, a name in a later root replaces the earlier one) and prints a
+several roots may be given: a setting's seeds are gathered from all of them, a seed in a later
+root replacing the same seed of the same name in an earlier one) and prints a
 Markdown table: per setting, the seeds, the mean success at the given iterations and the AUC
 with 95% bootstrap intervals over seeds, and the AUC difference to the baseline paired by seed.
 Only the seeds every setting ran are used, so that the rows compare like with like; seeds
@@ -24,13 +25,14 @@ from common.results import RunResults, load_results
 
 
 def load_settings(roots: Sequence[Path]) -> dict[str, dict[int, RunResults]]:
-    """Every ``<root>/<name>/seed<k>/results.json``, by name then seed."""
+    """Every ``<root>/<name>/seed<k>/results.json``, by name then seed; a name's seeds are
+    gathered over the roots, a later root's run replacing an earlier one of the same seed."""
     out: dict[str, dict[int, RunResults]] = {}
     for root in roots:
         for folder in sorted(p for p in Path(root).iterdir() if p.is_dir()):
             runs = {r.seed: r for r in map(load_results, sorted(folder.glob("seed*/results.json")))}
             if runs:
-                out[folder.name] = runs
+                out.setdefault(folder.name, {}).update(runs)
     return out
 
 

@@ -32,10 +32,14 @@ def test_table_pairs_by_seed_and_keeps_only_common_seeds(tmp_path: Path, capsys)
         variants_table(settings, "base", at=[4])
 
 
-def test_a_later_root_replaces_a_setting_of_the_same_name(tmp_path: Path) -> None:
+def test_a_later_root_replaces_a_seed_and_adds_the_others(tmp_path: Path) -> None:
     _write(tmp_path / "a", "x", 0, [0.0, 0.0])
+    _write(tmp_path / "a", "x", 1, [0.5, 0.5])
     _write(tmp_path / "b", "x", 0, [1.0, 1.0])
-    assert load_settings([tmp_path / "a", tmp_path / "b"])["x"][0].success_rate == [1.0, 1.0]
+    _write(tmp_path / "b", "x", 2, [0.2, 0.2])
+    x = load_settings([tmp_path / "a", tmp_path / "b"])["x"]
+    assert sorted(x) == [0, 1, 2]
+    assert [x[k].success_rate[0] for k in (0, 1, 2)] == [1.0, 0.5, 0.2]
     with pytest.raises(ValueError, match="share no seed"):
         _write(tmp_path / "c", "y", 5, [0.0])
         variants_table(load_settings([tmp_path / "a", tmp_path / "c"]), "x", at=[1])
