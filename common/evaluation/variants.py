@@ -6,7 +6,8 @@ Reads ``ROOT/<name>/seed<k>/results.json`` (the folders ``run_local.py --inproc 
 several roots may be given: a setting's seeds are gathered from all of them, a seed in a later
 root replacing the same seed of the same name in an earlier one) and prints a
 Markdown table: per setting, the seeds, the mean success at the given iterations and the AUC
-with 95% bootstrap intervals over seeds, and the AUC difference to the baseline paired by seed.
+with 95% bootstrap intervals over seeds, and the AUC difference to the baseline paired by seed;
+``--plot PNG`` also draws the settings' mean curves.
 Only the seeds every setting ran are used, so that the rows compare like with like; seeds
 missing somewhere are named.
 """
@@ -20,8 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from common.evaluation.stats import Interval, bootstrap_ci, paired_auc_difference, summarize
-from common.results import RunResults, load_results
+from common.evaluation.stats import (
+    Interval,
+    Summary,
+    bootstrap_ci,
+    paired_auc_difference,
+    summarize,
+)
+from common.results import RunResults, load_results, plot_curves
 
 
 def load_settings(roots: Sequence[Path]) -> dict[str, dict[int, RunResults]]:
@@ -36,18 +43,37 @@ def load_settings(roots: Sequence[Path]) -> dict[str, dict[int, RunResults]]:
     return out
 
 
+def common_seeds(settings: dict[str, dict[int, RunResults]]) -> list[int]:
+    """The seeds every setting ran (ValueError if none)."""
+    seeds = sorted(set.intersection(*(set(runs) for runs in settings.values())))
+    if not seeds:
+        raise ValueError("the settings share no seed")
+    return seeds
+
+
+def summaries(settings: dict[str, dict[int, RunResults]]) -> dict[str, Summary]:
+    """Each setting's statistics over the seeds common to every setting."""
+    seeds = common_seeds(settings)
+    return {name: summarize(name, [runs[s] for s in seeds]) for name, runs in settings.items()}
+
+
+def plot_variants(settings: dict[str, dict[int, RunResults]], path: Path, title: str) -> None:
+    """Each setting's mean success curve over the common seeds, with its 95% band."""
+    sums = summaries(settings)
+    plot_curves({n: list(s.curve_mean) for n, s in sums.items()}, path, title=title,
+                bands={n: (list(s.curve_lo), list(s.curve_hi)) for n, s in sums.items()})
+
+
 def variants_table(settings: dict[str, dict[int, RunResults]], baseline: str,
                    at: Sequence[int]) -> str:
     """The Markdown table over the seeds common to every setting."""
     if baseline not in settings:
         raise ValueError(f"no setting {baseline!r}; have {', '.join(settings)}")
-    seeds = sorted(set.intersection(*(set(runs) for runs in settings.values())))
-    if not seeds:
-        raise ValueError("the settings share no seed")
+    seeds = common_seeds(settings)
     shortest = min(len(runs[s].success_rate) for runs in settings.values() for s in seeds)
     if bad := [i for i in at if not 1 <= i <= shortest]:
         raise ValueError(f"iterations {bad} outside 1..{shortest} (the shortest run)")
-    sums = {name: summarize(name, [runs[s] for s in seeds]) for name, runs in settings.items()}
+    sums = summaries(settings)
     head = ["setting", "seeds", *(f"success @{i}" for i in at), "AUC",
             f"AUC minus {baseline}, paired"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -78,6 +104,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="iterations (1-based) whose mean success is shown (default 10 15)")
     p.add_argument("--only", nargs="+", default=None,
                    help="the settings to show, in this order (default: every one found)")
+    p.add_argument("--plot", type=Path, default=None, metavar="PNG",
+                   help="also draw the settings' mean success curves (95%% bands) into PNG")
     a = p.parse_args(argv)
     settings = load_settings(a.roots)
     if unknown := sorted(set(a.only or ()) - set(settings)):
@@ -87,6 +115,9 @@ def main(argv: list[str] | None = None) -> int:
         settings = {name: settings[name] for name in a.only}
     try:
         print(variants_table(settings, a.baseline, a.at), end="")
+        if a.plot is not None:
+            n = len(common_seeds(settings))
+            plot_variants(settings, a.plot, f"mean success over {n} seeds (95% CI)")
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

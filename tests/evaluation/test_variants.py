@@ -52,3 +52,12 @@ def test_only_chooses_settings_and_refuses_an_unknown_one(tmp_path: Path, capsys
     out = capsys.readouterr().out
     assert "| c |" in out and "| b |" not in out
     assert main([str(tmp_path), "--baseline", "a", "--only", "a", "zz"]) == 2
+
+
+def test_plot_draws_the_curves_of_the_settings_shown(tmp_path: Path) -> None:
+    for name, level in (("a", 0.2), ("b", 0.8)):
+        for seed in (0, 1):
+            _write(tmp_path / "runs", name, seed, [0.0, level, level])
+    png = tmp_path / "variants.png"
+    assert main([str(tmp_path / "runs"), "--baseline", "a", "--at", "2", "--plot", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
