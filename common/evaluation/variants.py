@@ -57,9 +57,10 @@ def summaries(settings: dict[str, dict[int, RunResults]]) -> dict[str, Summary]:
     return {name: summarize(name, [runs[s] for s in seeds]) for name, runs in settings.items()}
 
 
-def plot_variants(settings: dict[str, dict[int, RunResults]], path: Path, title: str) -> None:
+def plot_variants(settings: dict[str, dict[int, RunResults]], path: Path) -> None:
     """Each setting's mean success curve over the common seeds, with its 95% band."""
     sums = summaries(settings)
+    title = f"mean success over {len(common_seeds(settings))} seeds (95% CI)"
     plot_curves({n: list(s.curve_mean) for n, s in sums.items()}, path, title=title,
                 bands={n: (list(s.curve_lo), list(s.curve_hi)) for n, s in sums.items()})
 
@@ -116,8 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         print(variants_table(settings, a.baseline, a.at), end="")
         if a.plot is not None:
-            n = len(common_seeds(settings))
-            plot_variants(settings, a.plot, f"mean success over {n} seeds (95% CI)")
+            plot_variants(settings, a.plot)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
