@@ -4,7 +4,7 @@ the reach states in their positions (joint angles, tendon lengths) or in their v
 Per tuning seed and held-out pull condition (run from the repo root)::
 
     python docs/results/pull-cond7-diagnosis/velocity_probe.py \\
-        --seeds 100 101 102 103 105 106 107 108 109 --cache DIR --out FILE.json
+        --seeds 100 101 102 103 105 106 107 108 109 [--positions-only] --cache DIR --out FILE.json
     python docs/results/pull-cond7-diagnosis/velocity_probe.py --summarize FILE.json ... \\
         [--outcomes docs/results/pull-cond7-diagnosis/f5d53b3]
 
@@ -32,6 +32,7 @@ limit_threads()
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -107,11 +108,20 @@ def _heldout(skill, n: int = 3) -> tuple[np.ndarray, np.ndarray]:
             np.concatenate([t.point("ee")[0][:, :2] for t in trajs]))
 
 
-def seed_rows(seed: int, cache: Path) -> list[dict]:
-    """The figures of one seed, one row per held-out pull condition (printed as they come)."""
+def _positions_only_fit():
+    """``../positions-only/run.py``'s fit on the position halves (imported by path)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "positions-only"))
+    from run import learn_on_positions
+    return learn_on_positions
+
+
+def seed_rows(seed: int, cache: Path, positions_only: bool = False) -> list[dict]:
+    """The figures of one seed, one row per held-out pull condition (printed as they come);
+    ``positions_only``: the embedding of ``../positions-only/`` instead of pull's own."""
     cfg = RunConfig(experiment="pull", method="ifs", seed=seed, cache=cache)
     source, target = proxy_skills(cfg, "arm3"), proxy_skills(cfg, "tendon3")
-    emb = learn_embedding(cfg, proxy_data(cfg, source, target)).embedding
+    learn = _positions_only_fit() if positions_only else learn_embedding
+    emb = learn(cfg, proxy_data(cfg, source, target)).embedding
     fit = (emb.f(_demo_states(source["reach"])), _demo_ee(source["reach"]))
     reach_s = ReachStates(_demo_states(source["reach"]))
     reach_t = ReachStates(_demo_states(target["reach"]))
@@ -169,6 +179,9 @@ def main() -> None:
     p.add_argument("--seeds", type=int, nargs="+", default=[100, 101, 102, 103, 105])
     p.add_argument("--cache", type=Path)
     p.add_argument("--out", type=Path)
+    p.add_argument("--positions-only", action="store_true",
+                   help="probe ../positions-only/'s embedding (fitted on positions alone; "
+                        "its edits then change nothing)")
     p.add_argument("--summarize", type=Path, nargs="+", metavar="FILE",
                    help="print the figures of these --out files (pooled) instead of running")
     p.add_argument("--outcomes", type=Path,
@@ -180,7 +193,8 @@ def main() -> None:
         return
     if args.cache is None or args.out is None:
         p.error("--cache and --out are required unless --summarize is given")
-    rows = [row for seed in args.seeds for row in seed_rows(seed, args.cache)]
+    rows = [row for seed in args.seeds
+            for row in seed_rows(seed, args.cache, args.positions_only)]
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(rows, indent=1) + "\n")
 
