@@ -36,11 +36,10 @@ from common.experiment import RunConfig, add_run_args, run_config_from_args  # n
 @dataclass(frozen=True, eq=False)
 class PositionsOnly:
     """An embedding fitted on position halves, applied to whole agent states (positions
-    first, as every robot's agent state is laid out)."""
+    first, as every robot's agent state is laid out): each side reads the first
+    ``source_dim`` / ``target_dim`` entries, the sizes ``inner`` was fitted on."""
 
     inner: MappedEmbedding
-    d_S: int
-    d_T: int
 
     @property
     def method(self) -> str:
@@ -55,10 +54,10 @@ class PositionsOnly:
         return {**self.inner.meta, "input": "positions"}
 
     def f_torch(self, x: torch.Tensor) -> torch.Tensor:
-        return self.inner.f_torch(x[..., : self.d_S // 2])
+        return self.inner.f_torch(x[..., : self.inner.source_dim])
 
     def g_torch(self, x: torch.Tensor) -> torch.Tensor:
-        return self.inner.g_torch(x[..., : self.d_T // 2])
+        return self.inner.g_torch(x[..., : self.inner.target_dim])
 
     def f(self, s: np.ndarray) -> np.ndarray:
         return _numpy_apply(self.f_torch, s)
@@ -85,7 +84,7 @@ def learn_on_positions(cfg: RunConfig, data: ProxyData, say=lambda _m: None) -> 
                      data.target_robot)
     fit: FitResult = pipeline.learn_embedding(cfg, half, say)
     say(f"embedding input: positions only ({half.source_dim} + {half.target_dim} dims)")
-    return _Fit(PositionsOnly(fit.embedding, data.source_dim, data.target_dim))
+    return _Fit(PositionsOnly(fit.embedding))
 
 
 def main() -> int:

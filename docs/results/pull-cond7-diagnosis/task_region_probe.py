@@ -103,6 +103,18 @@ def reach_matched_ratio(emb, source: Skill, target: Skill, seed: int) -> float:
     return float(np.mean(ratios))
 
 
+def reach_probe_data(emb, reach: Skill) -> tuple[np.ndarray, np.ndarray]:
+    """What the probe is fitted on: f's features of the source's reach demos, and their hands."""
+    return emb.f(_demo_states(reach)), _demo_ee(reach)
+
+
+def pull_paths(cfg: RunConfig, cache: Path) -> tuple[Skill, Skill]:
+    """The source's pull skill and the tendon arm's, learned on the shaped cost in the same
+    conditions: the states the probe is read on."""
+    src = source_test_skill(cfg)
+    return src, learn_skill(skill_spec(cfg, "tendon3", "pull", src.spec.conditions), cache)
+
+
 def seed_rows(seed: int, cache: Path, reach_all: bool = False) -> list[dict]:
     """The figures of one seed, one row per held-out condition (printed as they come)."""
     cfg = RunConfig(experiment="pull", method="ifs", seed=seed, cache=cache)
@@ -111,10 +123,9 @@ def seed_rows(seed: int, cache: Path, reach_all: bool = False) -> list[dict]:
     emb = learn_embedding(cfg, proxy_data(cfg, source, target)).embedding
     quality = embedding_quality(emb, source, target)
     reach_matched = reach_matched_ratio(emb, source["reach"], target["reach"], seed)
-    fit = (emb.f(_demo_states(source["reach"])), _demo_ee(source["reach"]))
-    src = source_test_skill(cfg)
+    fit = reach_probe_data(emb, source["reach"])
+    src, tendon = pull_paths(cfg, cache)
     conds = src.spec.conditions
-    tendon = learn_skill(skill_spec(cfg, "tendon3", "pull", conds), cache)
     rows = []
     src_ee, tendon_ee = demo_ee(src), demo_ee(tendon)
     for m in conds:

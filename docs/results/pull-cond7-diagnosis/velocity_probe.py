@@ -36,20 +36,18 @@ import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-from task_region_probe import against_outcomes, demo_ee, probe_rmse  # noqa: E402  (the script beside this one)
-
-from common.embedding_quality import _demo_ee, _demo_states  # noqa: E402
-from common.envs import make_env  # noqa: E402
-from common.experiment import RunConfig  # noqa: E402
-from common.pipeline import (  # noqa: E402
-    agent_states,
-    learn_embedding,
-    proxy_data,
-    proxy_skills,
-    skill_spec,
-    source_test_skill,
+from task_region_probe import (  # noqa: E402  (the script beside this one)
+    against_outcomes,
+    demo_ee,
+    probe_rmse,
+    pull_paths,
+    reach_probe_data,
 )
-from common.skills import heldout_rollouts, learn_skill  # noqa: E402
+
+from common.embedding_quality import _agent, _demo_states, _ee  # noqa: E402
+from common.experiment import RunConfig  # noqa: E402
+from common.pipeline import agent_states, learn_embedding, proxy_data, proxy_skills  # noqa: E402
+from common.skills import heldout_rollouts  # noqa: E402
 
 EDITS = ("base", "vel_swap", "vel_zero")
 
@@ -102,10 +100,9 @@ def _figures(prefix: str, apply, reach: ReachStates, fit, states: np.ndarray,
 
 def _heldout(skill, n: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """Agent states and hands of ``n`` held-out reach episodes per condition, stacked."""
-    env = make_env(skill.spec.robot, skill.spec.task, T=skill.spec.T)
-    trajs = [t for ts in heldout_rollouts(skill, n).values() for t in ts]
-    return (np.concatenate([t.X[:, env.agent_slice] for t in trajs]),
-            np.concatenate([t.point("ee")[0][:, :2] for t in trajs]))
+    trajs = heldout_rollouts(skill, n)
+    return (np.concatenate(list(_agent(trajs, skill).values())),
+            np.concatenate(list(_ee(trajs).values())))
 
 
 def _positions_only_fit():
@@ -122,13 +119,12 @@ def seed_rows(seed: int, cache: Path, positions_only: bool = False) -> list[dict
     source, target = proxy_skills(cfg, "arm3"), proxy_skills(cfg, "tendon3")
     learn = _positions_only_fit() if positions_only else learn_embedding
     emb = learn(cfg, proxy_data(cfg, source, target)).embedding
-    fit = (emb.f(_demo_states(source["reach"])), _demo_ee(source["reach"]))
+    fit = reach_probe_data(emb, source["reach"])
     reach_s = ReachStates(_demo_states(source["reach"]))
     reach_t = ReachStates(_demo_states(target["reach"]))
     control = {**_figures("reach_f_", emb.f, reach_s, fit, *_heldout(source["reach"])),
                **_figures("reach_g_", emb.g, reach_t, fit, *_heldout(target["reach"]))}
-    src = source_test_skill(cfg)
-    tendon = learn_skill(skill_spec(cfg, "tendon3", "pull", src.spec.conditions), cache)
+    src, tendon = pull_paths(cfg, cache)
     src_ee, tendon_ee = demo_ee(src), demo_ee(tendon)
     rows = []
     for m in src.spec.conditions:
