@@ -1,16 +1,20 @@
-"""Pull's ``ifs`` target on tuning seeds with changed optimiser or embedding settings (run from
-the repo root)::
+"""A transfer experiment's target (pull's ``ifs`` by default) with changed optimiser or
+embedding settings, on tuning seeds (run from the repo root)::
 
     python docs/results/pull-target-variants/variants.py --name NAME \\
         [--ilqg '{"noise_smooth_sigma": 1.0}'] [--ifs '{"w_sim": 10.0}'] \\
+        [--experiment button --seeds 100 ... 109] [--method cca] [--alignment dtw] \\
         --out docs/results/pull-target-variants --cache runs/cache_variants
 
 ``--ilqg`` replaces fields of the target's :class:`~common.trajopt.algorithm.ILQGConfig` only
 (the known skills keep theirs, so the proxy data and the source's demonstrations stay those of
 the default); ``--ifs`` replaces fields of the embedding's
-:class:`~common.embedding.ifs.IFSConfig`. Everything else is pull's default (20 iterations,
-5 samples per condition). Writes ``OUT/NAME.json`` (the settings and every seed's success
-curve) and prints the curves and their means. Two seeds run at a time.
+:class:`~common.embedding.ifs.IFSConfig`. Everything else is the experiment's default
+(5 samples per condition; 20 target iterations for pull, 15 for button, as in the committed
+sweeps); ``--method`` and ``--alignment`` choose the curve (default ``ifs``, time pairing).
+Writes ``OUT/NAME.json`` (the settings and every seed's success curve) and prints the curves
+and their means; each seed's run folder goes to ``RUNS/NAME/seed<k>`` with ``--runs RUNS``
+(default: ``CACHE/runs/seed<k>``, overwritten by the next setting). Two seeds run at a time.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from common import inproc, pipeline  # noqa: E402
 from common.experiment import RunConfig  # noqa: E402
 
 TUNING_SEEDS = (100, 101, 102, 103, 105, 106, 107, 108, 109)
+ITERATIONS = {"pull": 20, "button": 15}
 
 
 def _install(ilqg: dict, ifs: dict) -> None:
@@ -46,10 +51,11 @@ def _install(ilqg: dict, ifs: dict) -> None:
 
 
 def run_seed(job: tuple) -> tuple[int, list[float]]:
-    seed, ilqg, ifs, cache = job
+    seed, ilqg, ifs, cache, experiment, method, alignment, runs = job
     _install(ilqg, ifs)
-    cfg = RunConfig(experiment="pull", method="ifs", seed=seed, iterations=20,
-                    out=Path(cache) / "runs" / f"seed{seed}", cache=Path(cache))
+    cfg = RunConfig(experiment=experiment, method=method, alignment=alignment, seed=seed,
+                    iterations=ITERATIONS[experiment],
+                    out=Path(runs) / f"seed{seed}", cache=Path(cache))
     return seed, inproc.run_inproc(cfg, say=lambda m: None, command="variants.py").success_rate
 
 
@@ -58,21 +64,29 @@ def main() -> None:
     p.add_argument("--name", required=True)
     p.add_argument("--ilqg", type=json.loads, default={})
     p.add_argument("--ifs", type=json.loads, default={})
+    p.add_argument("--experiment", choices=sorted(ITERATIONS), default="pull")
+    p.add_argument("--method", default="ifs")
+    p.add_argument("--alignment", choices=["time", "dtw"], default="time")
     p.add_argument("--seeds", type=int, nargs="+", default=list(TUNING_SEEDS))
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--cache", type=Path, required=True)
+    p.add_argument("--runs", type=Path, default=None)
     a = p.parse_args()
+    runs = a.cache / "runs" if a.runs is None else a.runs / a.name
     with Pool(2) as pool:
-        curves = dict(pool.map(run_seed, [(s, a.ilqg, a.ifs, a.cache) for s in a.seeds],
+        curves = dict(pool.map(run_seed, [(s, a.ilqg, a.ifs, a.cache, a.experiment,
+                                              a.method, a.alignment, runs) for s in a.seeds],
                                chunksize=1))
     for seed in a.seeds:
         print(seed, " ".join(f"{x:.2f}" for x in curves[seed]))
     s = np.array([curves[seed] for seed in a.seeds])
-    print(f"mean: @10 {s[:, 9].mean():.3f} @15 {s[:, 14].mean():.3f} AUC {s.mean():.3f}")
+    print(f"mean: @7 {s[:, 6].mean():.3f} @10 {s[:, 9].mean():.3f} @15 {s[:, 14].mean():.3f} "
+          f"AUC {s.mean():.3f}")
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / f"{a.name}.json").write_text(json.dumps(
-        {"ilqg": a.ilqg, "ifs": a.ifs, "success_rate": {str(k): v for k, v in curves.items()}},
-        indent=1) + "\n")
+        {"experiment": a.experiment, "method": a.method, "alignment": a.alignment,
+         "ilqg": a.ilqg, "ifs": a.ifs,
+         "success_rate": {str(k): v for k, v in curves.items()}}, indent=1) + "\n")
 
 
 if __name__ == "__main__":
