@@ -11,7 +11,8 @@ embedding settings, on tuning seeds (run from the repo root)::
 the default); ``--ifs`` replaces fields of the embedding's
 :class:`~common.embedding.ifs.IFSConfig`. Everything else is the experiment's default
 (5 samples per condition; 20 target iterations for pull, 15 for button, as in the committed
-sweeps); ``--method`` and ``--alignment`` choose the curve (default ``ifs``, time pairing).
+sweeps, or ``--iterations``); ``--method`` and ``--alignment`` choose the curve (default
+``ifs``, time pairing).
 Writes ``OUT/NAME.json`` (the settings and every seed's success curve) and prints the curves
 and their means; each seed's run folder goes to ``RUNS/NAME/seed<k>`` with ``--runs RUNS``
 (default: ``CACHE/runs/seed<k>``, overwritten by the next setting). Two seeds run at a time.
@@ -51,10 +52,10 @@ def _install(ilqg: dict, ifs: dict) -> None:
 
 
 def run_seed(job: tuple) -> tuple[int, list[float]]:
-    seed, ilqg, ifs, cache, experiment, method, alignment, runs = job
+    seed, ilqg, ifs, cache, experiment, method, alignment, runs, iterations = job
     _install(ilqg, ifs)
     cfg = RunConfig(experiment=experiment, method=method, alignment=alignment, seed=seed,
-                    iterations=ITERATIONS[experiment],
+                    iterations=iterations or ITERATIONS[experiment],
                     out=Path(runs) / f"seed{seed}", cache=Path(cache))
     return seed, inproc.run_inproc(cfg, say=lambda m: None, command="variants.py").success_rate
 
@@ -71,17 +72,19 @@ def main() -> None:
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--cache", type=Path, required=True)
     p.add_argument("--runs", type=Path, default=None)
+    p.add_argument("--iterations", type=int, default=None)
     a = p.parse_args()
     runs = a.cache / "runs" if a.runs is None else a.runs / a.name
     with Pool(2) as pool:
         curves = dict(pool.map(run_seed, [(s, a.ilqg, a.ifs, a.cache, a.experiment,
-                                              a.method, a.alignment, runs) for s in a.seeds],
+                                              a.method, a.alignment, runs, a.iterations)
+                                             for s in a.seeds],
                                chunksize=1))
     for seed in a.seeds:
         print(seed, " ".join(f"{x:.2f}" for x in curves[seed]))
     s = np.array([curves[seed] for seed in a.seeds])
     print(f"mean: @7 {s[:, 6].mean():.3f} @10 {s[:, 9].mean():.3f} @15 {s[:, 14].mean():.3f} "
-          f"AUC {s.mean():.3f}")
+          f"max {s.mean(axis=0).max():.3f} AUC {s.mean():.3f}")
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / f"{a.name}.json").write_text(json.dumps(
         {"experiment": a.experiment, "method": a.method, "alignment": a.alignment,
