@@ -26,7 +26,9 @@ limit_threads()
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-from dataclasses import replace  # noqa: E402
+import shlex  # noqa: E402
+import sys  # noqa: E402
+from dataclasses import dataclass, replace  # noqa: E402
 from multiprocessing import Pool  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -51,34 +53,48 @@ def _install(ilqg: dict, ifs: dict) -> None:
     pipeline.embedding_config = with_ifs
 
 
-def run_seed(job: tuple) -> tuple[int, list[float]]:
-    seed, ilqg, ifs, cache, experiment, method, alignment, runs, iterations = job
-    _install(ilqg, ifs)
-    cfg = RunConfig(experiment=experiment, method=method, alignment=alignment, seed=seed,
-                    iterations=iterations or ITERATIONS[experiment],
-                    out=Path(runs) / f"seed{seed}", cache=Path(cache))
-    return seed, inproc.run_inproc(cfg, say=lambda m: None, command="variants.py").success_rate
+@dataclass(frozen=True)
+class Job:
+    """One seed's run of one setting (sent to a worker process)."""
+
+    seed: int
+    args: argparse.Namespace
+    runs: Path
+    command: str
+
+
+def run_seed(job: Job) -> tuple[int, list[float]]:
+    a = job.args
+    _install(a.ilqg, a.ifs)
+    cfg = RunConfig(experiment=a.experiment, method=a.method, alignment=a.alignment,
+                    seed=job.seed, iterations=a.iterations or ITERATIONS[a.experiment],
+                    out=job.runs / f"seed{job.seed}", cache=a.cache)
+    return job.seed, inproc.run_inproc(cfg, say=lambda m: None, command=job.command).success_rate
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--name", required=True)
-    p.add_argument("--ilqg", type=json.loads, default={})
-    p.add_argument("--ifs", type=json.loads, default={})
+    p.add_argument("--name", required=True, help="the setting's name (OUT/NAME.json)")
+    p.add_argument("--ilqg", type=json.loads, default={},
+                   help="JSON of the target's ILQGConfig fields to replace")
+    p.add_argument("--ifs", type=json.loads, default={},
+                   help="JSON of the embedding's IFSConfig fields to replace")
     p.add_argument("--experiment", choices=sorted(ITERATIONS), default="pull")
-    p.add_argument("--method", default="ifs")
+    p.add_argument("--method", default="ifs", help="transfer method (run_local.py's --method)")
     p.add_argument("--alignment", choices=["time", "dtw"], default="time")
     p.add_argument("--seeds", type=int, nargs="+", default=list(TUNING_SEEDS))
-    p.add_argument("--out", type=Path, required=True)
-    p.add_argument("--cache", type=Path, required=True)
-    p.add_argument("--runs", type=Path, default=None)
-    p.add_argument("--iterations", type=int, default=None)
+    p.add_argument("--iterations", type=int, default=None,
+                   help="target iterations (default: pull 20, button 15)")
+    p.add_argument("--out", type=Path, required=True, help="folder of NAME.json")
+    p.add_argument("--cache", type=Path, required=True, help="the known skills' cache")
+    p.add_argument("--runs", type=Path, default=None,
+                   help="keep each seed's run folder in RUNS/NAME/seed<k>")
     a = p.parse_args()
     runs = a.cache / "runs" if a.runs is None else a.runs / a.name
+    command = shlex.join(["python", "docs/results/pull-target-variants/variants.py",
+                          *sys.argv[1:]])
     with Pool(2) as pool:
-        curves = dict(pool.map(run_seed, [(s, a.ilqg, a.ifs, a.cache, a.experiment,
-                                              a.method, a.alignment, runs, a.iterations)
-                                             for s in a.seeds],
+        curves = dict(pool.map(run_seed, [Job(s, a, runs, command) for s in a.seeds],
                                chunksize=1))
     for seed in a.seeds:
         print(seed, " ".join(f"{x:.2f}" for x in curves[seed]))
