@@ -35,7 +35,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from common import inproc, pipeline  # noqa: E402
-from common.experiment import RunConfig  # noqa: E402
+from common.experiment import ALIGNMENTS, METHODS, RunConfig  # noqa: E402
 
 TUNING_SEEDS = (100, 101, 102, 103, 105, 106, 107, 108, 109)
 ITERATIONS = {"pull": 20, "button": 15}
@@ -80,8 +80,9 @@ def main() -> None:
     p.add_argument("--ifs", type=json.loads, default={},
                    help="JSON of the embedding's IFSConfig fields to replace")
     p.add_argument("--experiment", choices=sorted(ITERATIONS), default="pull")
-    p.add_argument("--method", default="ifs", help="transfer method (run_local.py's --method)")
-    p.add_argument("--alignment", choices=["time", "dtw"], default="time")
+    p.add_argument("--method", choices=METHODS, default="ifs",
+                   help="transfer method (run_local.py's --method)")
+    p.add_argument("--alignment", choices=ALIGNMENTS, default="time")
     p.add_argument("--seeds", type=int, nargs="+", default=list(TUNING_SEEDS))
     p.add_argument("--iterations", type=int, default=None,
                    help="target iterations (default: pull 20, button 15)")
