@@ -20,7 +20,7 @@ import functools
 import hashlib
 import json
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -169,11 +169,13 @@ def learn_skill(spec: SkillSpec, cache_dir: Path | None = None,
     return skill
 
 
-@dataclass
+@dataclass(frozen=True)
 class _Candidate:
+    """One condition's policy of one iteration, its episodes and their success flags."""
+
     iteration: int
     policy: LinearGaussianPolicy
-    episodes: list[Trajectory]
+    episodes: tuple[Trajectory, ...]
     successes: np.ndarray
 
 
@@ -185,14 +187,19 @@ class _BestDemos:
         self.env, self.demos = env, demos
         self.best: dict[int, _Candidate] = {}
 
+    def candidate(self, iteration: int, policy: LinearGaussianPolicy,
+                  episodes: Sequence[Trajectory]) -> _Candidate:
+        """``policy``'s ``episodes`` with their success flags."""
+        ok = np.array([self.env.success(tr) for tr in episodes], dtype=bool)
+        return _Candidate(iteration, policy, tuple(episodes), ok)
+
     def offer(self, iteration: int, policies: Mapping[int, LinearGaussianPolicy],
               episodes: Mapping[int, list[Trajectory]]) -> None:
         """Episodes of ``iteration``'s policies (``policies[m]`` produced ``episodes[m]``)."""
         for m, eps in episodes.items():
-            ok = np.array([self.env.success(tr) for tr in eps], dtype=bool)
-            held = self.best.get(m)
-            if held is None or ok.mean() >= held.successes.mean():
-                self.best[m] = _Candidate(iteration, policies[m], list(eps), ok)
+            new, held = self.candidate(iteration, policies[m], eps), self.best.get(m)
+            if held is None or new.successes.mean() >= held.successes.mean():
+                self.best[m] = new
 
     def skill(self, spec: SkillSpec, logs: list[IterationLog],
               draw: Callable[[int, LinearGaussianPolicy], list[Trajectory]]) -> Skill:
@@ -201,9 +208,7 @@ class _BestDemos:
         with ``draw``."""
         for m, c in self.best.items():
             if len(c.episodes) != self.demos:
-                eps = draw(m, c.policy)
-                ok = np.array([self.env.success(tr) for tr in eps], dtype=bool)
-                self.best[m] = _Candidate(c.iteration, c.policy, eps, ok)
+                self.best[m] = self.candidate(c.iteration, c.policy, draw(m, c.policy))
         chosen = {m: self.best[m] for m in spec.conditions}
         return Skill(spec, {m: np.stack([tr.X for tr in c.episodes]) for m, c in chosen.items()},
                      {m: np.stack([tr.U for tr in c.episodes]) for m, c in chosen.items()},

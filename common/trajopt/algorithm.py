@@ -313,7 +313,9 @@ class ILQG:
 
         With ``reject_worse``, an update that made the fitted cost worse is discarded: the
         (shrunk) step is taken again from the policy before it, on that policy's fit, which
-        stays the reference of the next check."""
+        stays the reference of the next check. A zero step (no usable η) made no update, so
+        there is nothing to discard after it: the next step starts from the kept policy on the
+        new fit, not again on the fit that had no usable η."""
         s, c = self.states[m], self.config
         base = PreviousUpdate(s.policy, dyn, cost, cost_fn)
         # A changed cost leaves the step as it was: the last step aimed at another objective.
@@ -322,7 +324,7 @@ class ILQG:
             predicted, actual = improvement(prev, s.policy, dyn, cost)
             s.step_mult = adapt_step_mult(s.step_mult, predicted, actual, c.min_step_mult,
                                           c.max_step_mult)
-            if c.reject_worse and actual < 0:
+            if c.reject_worse and actual < 0 and s.policy is not prev.policy:
                 base = prev
         target = c.kl_step * s.step_mult * self.env.T
         result = kl_constrained_update(base.cost, base.dynamics, base.policy, s.eta, target,

@@ -102,3 +102,33 @@ def test_an_update_that_made_the_fitted_cost_worse_is_retaken_when_rejecting(rej
     dyn = before.dynamics if reject else opt.states[0].previous.dynamics
     assert kl_divergence(*forward(new, dyn), new, start) == pytest.approx(log.kl_target[0], rel=0.1)
     assert (opt.states[0].previous is before) == reject
+
+
+def test_a_zero_step_is_not_rejected_and_retaken_on_its_unusable_fit(monkeypatch):
+    """A zero step (no usable η) kept the policy: when the next fit says that policy got worse,
+    there is no update to discard, so the next step uses the new fit, not the unusable one."""
+    import common.trajopt.algorithm as algorithm
+    from common.trajopt.lqr import LQRResult
+
+    env = PointMass(noise=0.01)
+    opt = ILQG(env, (0,), ILQGConfig(reject_worse=True))
+    costs = {0: env.cost("shaped", 0)}
+    opt.iterate(costs)
+    real, fits = algorithm.kl_constrained_update, []
+
+    def zero_step(cost, dyn, prev, eta, target, search):
+        fits.append(dyn)
+        return LQRResult(prev, eta, 0.0, target, 1, kept=True)
+
+    def recorded(cost, dyn, *rest):
+        fits.append(dyn)
+        return real(cost, dyn, *rest)
+
+    monkeypatch.setattr(algorithm, "improvement", lambda *a: (1.0, -1.0))  # "it got worse"
+    monkeypatch.setattr(algorithm, "kl_constrained_update", zero_step)
+    opt.iterate(costs)
+    kept = opt.states[0].policy
+    monkeypatch.setattr(algorithm, "kl_constrained_update", recorded)
+    opt.iterate(costs)
+    assert fits[1] is not fits[0]
+    assert opt.states[0].previous.policy is kept and opt.states[0].policy is not kept
