@@ -39,8 +39,8 @@ class AlphaSchedule:
 @dataclass(frozen=True)
 class ExperimentSpec:
     """Which robots, which proxy skills, which test skill, the default transfer weight,
-    whether the target's iLQG rejects updates that made its fitted cost worse, and how many
-    fits of the embedding make the run's ensemble by default."""
+    whether the target's iLQG rejects updates that made its fitted cost worse, its KL step,
+    and how many fits of the embedding make the run's ensemble by default."""
 
     name: str
     source_robot: str
@@ -49,12 +49,14 @@ class ExperimentSpec:
     test_task: str
     alpha: AlphaSchedule
     reject_worse: bool = False
+    kl_step: float = 1.0
     embedding_members: int = 1
 
 
 EXPERIMENTS = {
+    # button's KL step was chosen on tuning seeds 100-109 (docs/results/button-target-variants)
     "button": ExperimentSpec("button", "arm3", "arm4", ("reach", "push", "peg"), "button",
-                             AlphaSchedule(1.0)),
+                             AlphaSchedule(1.0), kl_step=2.0),
     # pull's schedule and reject_worse were chosen on tuning seeds 100-103 and 105
     # (docs/results/pull-alpha-tuning), its three embedding members on seeds 100-103 and
     # 105-119 (docs/results/pull-target-variants)
@@ -159,9 +161,10 @@ class RunConfig:
         return make_env(robot, task, T=self.T)
 
     def ilqg(self, env: Env) -> ILQGConfig:
-        """The target's optimiser settings on ``env`` (its robot's PD gains)."""
+        """The target's optimiser settings on ``env`` (its robot's PD gains, the experiment's
+        update rejection and KL step)."""
         return replace(config_for(env, num_samples=self.samples, seed=self.seed),
-                       reject_worse=self.spec.reject_worse)
+                       reject_worse=self.spec.reject_worse, kl_step=self.spec.kl_step)
 
 
 def _choose(what: str, value: str, choices: tuple[str, ...]) -> None:
