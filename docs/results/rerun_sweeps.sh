@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# Run every committed sweep again from empty skill caches, at the current code (run from the
+# repo root, venv active): button's and pull's in two chains side by side, then the seeds 0-14
+# reports rebuilt from their runs. About an hour on the faster 2-core machine, about three and
+# a half on the slower one (docs/results/README.md: "Latest sweeps"). Logs go to LOGS
+# (default runs/rerun-logs); afterwards `python -m common.evaluation.compare OLD NEW` tells
+# which curves changed, and the README's figures are read off the new reports.
+set -euo pipefail
+LOGS=${LOGS:-runs/rerun-logs}
+CACHE=${CACHE:-runs/rerun-cache}
+rm -rf "$CACHE"
+mkdir -p "$LOGS"
+ev() { python -m common.evaluation "$@"; }
+ALL="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14"
+MORE="5 6 7 8 9 10 11 12 13 14"
+
+button() {
+    ev --experiment button --ablation --seeds 0 1 2 3 4 --cache "$CACHE/button"
+    ev --experiment button --methods ifs cca --alignments time dtw --seeds $MORE \
+        --out docs/results/button-seeds-5-14 --cache "$CACHE/button_more"
+    ev --experiment button --methods none --seeds 0 1 2 3 4 --iterations 75 \
+        --out docs/results/button-none-75 --cache "$CACHE/button"
+}
+
+pull() {
+    ev --experiment pull --seeds 0 1 2 3 4 --cache "$CACHE/pull"
+    ev --experiment pull --methods ifs cca --alignments time dtw --seeds $MORE \
+        --out docs/results/pull-seeds-5-14 --cache "$CACHE/pull_more"
+    ev --experiment pull --methods ifs --alignments time --embedding-members 1 --seeds $ALL \
+        --out docs/results/pull-members-1 --cache "$CACHE/pull"
+    ev --experiment pull --methods none --seeds 0 1 2 3 4 --iterations 75 \
+        --out docs/results/pull-none-75 --cache "$CACHE/pull"
+}
+
+# seeds 0-14 of ifs and CCA, time and DTW: the runs of <experiment>/ and <experiment>-seeds-5-14/
+# in one folder, reported without running anything (the fingerprints match)
+combined() {
+    local name=$1 tmp
+    tmp=$(mktemp -d)
+    mkdir -p "$tmp/$name/runs"
+    for curve in ifs-time ifs-dtw cca-time cca-dtw; do
+        mkdir -p "$tmp/$name/runs/$curve"
+        cp -r "docs/results/$name/runs/$curve"/seed{0,1,2,3,4} "$tmp/$name/runs/$curve/"
+        cp -r "docs/results/$name-seeds-5-14/runs/$curve"/seed* "$tmp/$name/runs/$curve/"
+    done
+    ev --experiment "$name" --methods ifs cca --alignments time dtw --seeds $ALL \
+        --out "$tmp/$name" --cache "$tmp/cache_$name" --report-only
+    cp "$tmp/$name"/{table.md,table.csv,figure_time.png,figure_dtw.png} \
+        "docs/results/$name-seeds-5-14/combined-0-14/"
+    # its strips would be seed 0's of the first folder again: the section is left out
+    python - "$tmp/$name/report.md" "docs/results/$name-seeds-5-14/combined-0-14/report.md" <<'PY'
+import sys
+text = open(sys.argv[1]).read()
+head, sep, tail = text.partition("## Episodes before and after transfer")
+rest = tail.split("\n## ", 1)
+open(sys.argv[2], "w").write(head + ("## " + rest[1] if sep and len(rest) > 1 else ""))
+PY
+    rm -rf "$tmp"
+}
+
+button > "$LOGS/button.log" 2>&1 &
+b=$!
+pull > "$LOGS/pull.log" 2>&1 &
+p=$!
+wait $b
+wait $p
+combined button > "$LOGS/combined-button.log" 2>&1
+combined pull > "$LOGS/combined-pull.log" 2>&1
+echo "done: logs in $LOGS"
