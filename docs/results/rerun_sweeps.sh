@@ -5,10 +5,12 @@
 # a half on the slower one (docs/results/README.md: "Latest sweeps"). Logs go to LOGS
 # (default runs/rerun-logs); afterwards `python -m common.evaluation.compare OLD NEW` tells
 # which curves changed, and the README's figures are read off the new reports.
+# RESUME=1 keeps the skill cache of an interrupted rerun: finished runs (their config.json
+# matches) and cached skills are reused, so a rerun can be finished over several sittings.
 set -euo pipefail
 LOGS=${LOGS:-runs/rerun-logs}
 CACHE=${CACHE:-runs/rerun-cache}
-rm -rf "$CACHE"
+[ "${RESUME:-0}" = 1 ] || rm -rf "$CACHE"
 mkdir -p "$LOGS"
 ev() { python -m common.evaluation "$@"; }
 ALL="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14"
@@ -58,9 +60,9 @@ PY
     rm -rf "$tmp"
 }
 
-button > "$LOGS/button.log" 2>&1 &
+button >> "$LOGS/button.log" 2>&1 &
 b=$!
-pull > "$LOGS/pull.log" 2>&1 &
+pull >> "$LOGS/pull.log" 2>&1 &
 p=$!
 wait $b
 wait $p
