@@ -42,7 +42,8 @@ ITERATIONS = {"pull": 20, "button": 15}
 
 
 def _install(ilqg: dict, ifs: dict) -> None:
-    """Patch the target's optimiser settings and the embedding's settings in this process."""
+    """Patch the target's optimiser settings and the embedding's settings in this process
+    (a worker's initializer: once per process, so the patches never stack)."""
     target_config, embedding_config = RunConfig.ilqg, pipeline.embedding_config
     RunConfig.ilqg = lambda self, env: replace(target_config(self, env), **ilqg)
 
@@ -65,7 +66,6 @@ class Job:
 
 def run_seed(job: Job) -> tuple[int, list[float]]:
     a = job.args
-    _install(a.ilqg, a.ifs)
     cfg = RunConfig(experiment=a.experiment, method=a.method, alignment=a.alignment,
                     seed=job.seed, iterations=a.iterations or ITERATIONS[a.experiment],
                     out=job.runs / f"seed{job.seed}", cache=a.cache)
@@ -94,14 +94,14 @@ def main() -> None:
     runs = a.cache / "runs" if a.runs is None else a.runs / a.name
     command = shlex.join(["python", "docs/results/pull-target-variants/variants.py",
                           *sys.argv[1:]])
-    with Pool(2) as pool:
+    with Pool(2, initializer=_install, initargs=(a.ilqg, a.ifs)) as pool:
         curves = dict(pool.map(run_seed, [Job(s, a, runs, command) for s in a.seeds],
                                chunksize=1))
     for seed in a.seeds:
         print(seed, " ".join(f"{x:.2f}" for x in curves[seed]))
     s = np.array([curves[seed] for seed in a.seeds])
-    print(f"mean: @7 {s[:, 6].mean():.3f} @10 {s[:, 9].mean():.3f} @15 {s[:, 14].mean():.3f} "
-          f"max {s.mean(axis=0).max():.3f} AUC {s.mean():.3f}")
+    at = " ".join(f"@{k} {s[:, k - 1].mean():.3f}" for k in (7, 10, 15) if k <= s.shape[1])
+    print(f"mean: {at} max {s.mean(axis=0).max():.3f} AUC {s.mean():.3f}")
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / f"{a.name}.json").write_text(json.dumps(
         {"experiment": a.experiment, "method": a.method, "alignment": a.alignment,
