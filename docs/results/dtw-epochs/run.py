@@ -19,13 +19,13 @@ from common.threads import limit_threads
 limit_threads()
 
 import argparse  # noqa: E402
-import shlex  # noqa: E402
 import sys  # noqa: E402
 from dataclasses import replace  # noqa: E402
 
-from common import inproc, pipeline  # noqa: E402
+from common import pipeline  # noqa: E402
 from common.embedding.factory import EmbeddingConfig  # noqa: E402
 from common.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
+from common.scripts import run_script  # noqa: E402
 
 
 def main() -> int:
@@ -44,8 +44,7 @@ def main() -> int:
 
     pipeline.embedding_config = embedding_config
     cfg = run_config_from_args(ns)
-    command = shlex.join(["python", "docs/results/dtw-epochs/run.py", *sys.argv[1:]])
-    inproc.run_inproc(cfg, say=lambda msg: print(msg, flush=True), command=command)
+    run_script(cfg, __file__)
     return 0
 
 

@@ -23,19 +23,18 @@ from common.threads import limit_threads
 limit_threads()
 
 import argparse  # noqa: E402
-import shlex  # noqa: E402
 import sys  # noqa: E402
 from dataclasses import replace  # noqa: E402
 
 import torch  # noqa: E402
 
-from common import inproc  # noqa: E402
 from common.embedding import factory, ifs  # noqa: E402
 from common.embedding.data import ProxyData  # noqa: E402
 from common.embedding.embedding import FitResult  # noqa: E402
 from common.embedding.normalize import Normalizer  # noqa: E402
 from common.embedding.pairing import Pairing, dtw_repair  # noqa: E402
 from common.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
+from common.scripts import run_script  # noqa: E402
 
 
 def fit_ifs_refit(data: ProxyData, pairing: Pairing, cfg: ifs.IFSConfig, seed: int,
@@ -66,8 +65,7 @@ def main() -> int:
         product = RunConfig.ilqg
         RunConfig.ilqg = lambda self, env: replace(product(self, env), kl_step=ns.kl_step)
     cfg = run_config_from_args(ns)
-    command = shlex.join(["python", "docs/results/dtw-refit/run.py", *sys.argv[1:]])
-    inproc.run_inproc(cfg, say=lambda msg: print(msg, flush=True), command=command)
+    run_script(cfg, __file__)
     return 0
 
 

@@ -17,14 +17,14 @@ from common.threads import limit_threads
 limit_threads()
 
 import argparse  # noqa: E402
-import shlex  # noqa: E402
 import sys  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from common import inproc, pipeline  # noqa: E402
+from common import pipeline  # noqa: E402
 from common.costs import Cost, CostExpansion  # noqa: E402
 from common.experiment import add_run_args, run_config_from_args  # noqa: E402
+from common.scripts import run_script  # noqa: E402
 from common.trajectory import Trajectory  # noqa: E402
 
 
@@ -57,8 +57,7 @@ def main() -> int:
 
     pipeline.transfer_cost = transfer_cost
     cfg = run_config_from_args(ns)
-    command = shlex.join(["python", "docs/results/early-weight/run.py", *sys.argv[1:]])
-    inproc.run_inproc(cfg, say=lambda msg: print(msg, flush=True), command=command)
+    run_script(cfg, __file__)
     return 0
 
 

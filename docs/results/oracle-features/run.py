@@ -24,7 +24,6 @@ from common.threads import limit_threads
 limit_threads()
 
 import argparse  # noqa: E402
-import shlex  # noqa: E402
 import sys  # noqa: E402
 from collections.abc import Callable  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
@@ -37,6 +36,7 @@ from common import inproc  # noqa: E402
 from common.embedding.embedding import _numpy_apply  # noqa: E402
 from common.envs import make_env  # noqa: E402
 from common.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
+from common.scripts import run_script  # noqa: E402
 
 SAMPLES = 20000
 STEPS = 4000
@@ -145,8 +145,7 @@ def main() -> int:
     cfg = run_config_from_args(p.parse_args())
     emb = oracle(cfg)
     inproc.learn_embedding = lambda *args, **kwargs: _Fit(emb)
-    command = shlex.join(["python", "docs/results/oracle-features/run.py", *sys.argv[1:]])
-    inproc.run_inproc(cfg, say=lambda msg: print(msg, flush=True), command=command)
+    run_script(cfg, __file__)
     return 0
 
 

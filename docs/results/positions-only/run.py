@@ -20,7 +20,6 @@ from common.threads import limit_threads
 limit_threads()
 
 import argparse  # noqa: E402
-import shlex  # noqa: E402
 import sys  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
 
@@ -31,6 +30,7 @@ from common import inproc, pipeline  # noqa: E402
 from common.embedding.data import ProxyData  # noqa: E402
 from common.embedding.embedding import FitResult, MappedEmbedding, _numpy_apply  # noqa: E402
 from common.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
+from common.scripts import run_script  # noqa: E402
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,8 +92,7 @@ def main() -> int:
     add_run_args(p)
     cfg = run_config_from_args(p.parse_args())
     inproc.learn_embedding = learn_on_positions
-    command = shlex.join(["python", "docs/results/positions-only/run.py", *sys.argv[1:]])
-    inproc.run_inproc(cfg, say=lambda msg: print(msg, flush=True), command=command)
+    run_script(cfg, __file__)
     return 0
 
 

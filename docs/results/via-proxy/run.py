@@ -22,15 +22,15 @@ from common.threads import limit_threads
 
 limit_threads()
 
-import shlex  # noqa: E402
 import sys  # noqa: E402
 from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from common import experiment, inproc  # noqa: E402
+from common import experiment  # noqa: E402
 from common.envs import env as env_module  # noqa: E402
 from common.envs import tasks  # noqa: E402
 from common.experiment import add_run_args, run_config_from_args  # noqa: E402
+from common.scripts import run_script  # noqa: E402
 
 REACHVIA = tasks.TaskSpec(
     "reachvia", str(Path(__file__).resolve().parent / "reachvia.xml"), None, (), ("ee",),
@@ -58,8 +58,7 @@ def main() -> int:
     add_run_args(p)
     register()
     cfg = run_config_from_args(p.parse_args())
-    command = shlex.join(["python", "docs/results/via-proxy/run.py", *sys.argv[1:]])
-    inproc.run_inproc(cfg, say=lambda msg: print(msg, flush=True), command=command)
+    run_script(cfg, __file__)
     return 0
 
 

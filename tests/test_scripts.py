@@ -1,0 +1,46 @@
+"""The result folders' experiment scripts record the command that makes their runs again."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from common import inproc
+from common.scripts import run_script, script_command
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPTS = sorted(p for p in (ROOT / "docs/results").glob("*/run.py"))
+
+
+def test_the_command_names_the_script_from_the_repo_root_and_quotes_its_arguments():
+    got = script_command(ROOT / "docs/results/dtw-epochs/run.py", ["--seed", "3", "--out", "a b"])
+    assert got == "python docs/results/dtw-epochs/run.py --seed 3 --out 'a b'"
+
+
+def test_a_script_outside_the_repo_is_refused():
+    with pytest.raises(ValueError):
+        script_command("/tmp/elsewhere.py", [])
+
+
+def test_run_script_hands_the_config_and_the_processs_command_to_the_product(monkeypatch):
+    seen = {}
+
+    def fake_run_inproc(cfg, say, command):
+        seen.update(cfg=cfg, command=command)
+        return "results"
+
+    monkeypatch.setattr(inproc, "run_inproc", fake_run_inproc)
+    monkeypatch.setattr(sys, "argv", ["run.py", "--seed", "2"])
+    assert run_script("the config", ROOT / "docs/results/via-proxy/run.py") == "results"
+    assert seen == {"cfg": "the config", "command": "python docs/results/via-proxy/run.py --seed 2"}
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.parent.name)
+def test_every_experiment_script_starts_and_explains_itself(script):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}   # this checkout's code, installed or not
+    out = subprocess.run([sys.executable, str(script), "--help"], cwd=ROOT, env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "--experiment" in out.stdout and "--seed" in out.stdout
