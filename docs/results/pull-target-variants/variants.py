@@ -100,8 +100,8 @@ def main() -> None:
     for seed in a.seeds:
         print(seed, " ".join(f"{x:.2f}" for x in curves[seed]))
     s = np.array([curves[seed] for seed in a.seeds])
-    at = " ".join(f"@{k} {s[:, k - 1].mean():.3f}" for k in (7, 10, 15) if k <= s.shape[1])
-    print(f"mean: {at} max {s.mean(axis=0).max():.3f} AUC {s.mean():.3f}")
+    at = [f"@{k} {s[:, k - 1].mean():.3f}" for k in (7, 10, 15) if k <= s.shape[1]]
+    print("mean:", *at, f"max {s.mean(axis=0).max():.3f} AUC {s.mean():.3f}")
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / f"{a.name}.json").write_text(json.dumps(
         {"experiment": a.experiment, "method": a.method, "alignment": a.alignment,
