@@ -2,7 +2,8 @@
 # Run every committed sweep again from empty skill caches, at the current code (run from the
 # repo root, venv active): button's and pull's in two chains side by side, then the seeds 0-14
 # reports rebuilt from their runs. About an hour on the faster 2-core machine, about three and
-# a half on the slower one (docs/results/README.md: "Latest sweeps"). Logs go to LOGS
+# a half on the slower one (measured there on 2026-12-17: 3 h 25 min; docs/results/README.md:
+# "Latest sweeps"). Logs go to LOGS
 # (default runs/rerun-logs); afterwards `python -m common.evaluation.compare OLD NEW` tells
 # which curves changed, and the README's figures are read off the new reports.
 # RESUME=1 keeps the skill cache of an interrupted rerun: finished runs (their config.json
