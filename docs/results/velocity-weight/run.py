@@ -27,7 +27,7 @@ import argparse  # noqa: E402
 import numpy as np  # noqa: E402
 
 from common.embedding import factory  # noqa: E402
-from common.embedding.normalize import Normalizer  # noqa: E402
+from common.embedding.normalize import DEFAULT_STD_FLOOR, Normalizer  # noqa: E402
 from common.experiment import add_run_args, run_config_from_args  # noqa: E402
 from common.scripts import run_script  # noqa: E402
 
@@ -37,7 +37,7 @@ def velocity_weighted(weight: float) -> type:
 
     class VelocityWeighted(Normalizer):
         @staticmethod
-        def fit(states: np.ndarray, std_floor: float = 1e-3) -> Normalizer:
+        def fit(states: np.ndarray, std_floor: float = DEFAULT_STD_FLOOR) -> Normalizer:
             norm = Normalizer.fit(states, std_floor)
             half = norm.dim // 2
             std = norm.std.copy()
