@@ -40,7 +40,8 @@ class AlphaSchedule:
 class ExperimentSpec:
     """Which robots, which proxy skills, which test skill, the default transfer weight,
     whether the target's iLQG rejects updates that made its fitted cost worse, its KL step,
-    and how many fits of the embedding make the run's ensemble by default."""
+    and by default how many fits of the embedding make the run's ensemble and how loud the
+    velocities are in the embedding's input (``EmbeddingConfig.velocity_weight``)."""
 
     name: str
     source_robot: str
@@ -51,6 +52,7 @@ class ExperimentSpec:
     reject_worse: bool = False
     kl_step: float = 1.0
     embedding_members: int = 1
+    velocity_weight: float = 1.0
 
 
 EXPERIMENTS = {
@@ -59,10 +61,11 @@ EXPERIMENTS = {
                              AlphaSchedule(1.0), kl_step=2.0),
     # pull's schedule and reject_worse were chosen on tuning seeds 100-103 and 105
     # (docs/results/pull-alpha-tuning), its three embedding members on seeds 100-103 and
-    # 105-119 (docs/results/pull-target-variants)
+    # 105-119 (docs/results/pull-target-variants), its velocity weight on seeds 100-103 and
+    # 105-119 (docs/results/velocity-weight)
     "pull": ExperimentSpec("pull", "arm3", "tendon3", ("reach",), "pull",
                            AlphaSchedule(10.0, late_alpha=5.0, decay_from=12), reject_worse=True,
-                           embedding_members=3),
+                           embedding_members=3, velocity_weight=0.3),
 }
 
 
@@ -96,6 +99,9 @@ class RunConfig:
         embedding_epochs: training epochs of the learned embedding (ifs, direct).
         embedding_members: fits of the method (seeds seed + 1000·k) whose mean transfer cost
             guides the target, an ensemble (default: the experiment's).
+        velocity_weight: scale, in (0, 1], of the velocity half of each agent state relative to
+            the positions' after the embedding's per-dimension normalisation (default: the
+            experiment's).
         out: output folder for results.json and curve.png.
         cache: folder caching learned skills across runs.
     """
@@ -117,6 +123,7 @@ class RunConfig:
     dtw_band: int | None = None
     embedding_epochs: int = 200
     embedding_members: int | None = None
+    velocity_weight: float | None = None
     out: Path = Path("runs/latest")
     cache: Path = Path("runs/cache")
 
@@ -131,6 +138,8 @@ class RunConfig:
             raise ValueError(f"decay_from must be >= 0, got {self.decay_from}")
         if self.embedding_members is not None and self.embedding_members < 1:
             raise ValueError(f"embedding_members must be >= 1, got {self.embedding_members}")
+        if self.velocity_weight is not None and not 0.0 < self.velocity_weight <= 1.0:
+            raise ValueError(f"velocity_weight must be in (0, 1], got {self.velocity_weight}")
 
     @property
     def spec(self) -> ExperimentSpec:
@@ -144,6 +153,11 @@ class RunConfig:
     def members(self) -> int:
         """How many fits make the embedding (the option, else the experiment's)."""
         return self.embedding_members or self.spec.embedding_members
+
+    @property
+    def velocities(self) -> float:
+        """The velocity weight of the embedding's input (the option, else the experiment's)."""
+        return self.spec.velocity_weight if self.velocity_weight is None else self.velocity_weight
 
     @property
     def alpha_schedule(self) -> AlphaSchedule:
@@ -206,6 +220,7 @@ def add_run_args(parser: argparse.ArgumentParser) -> None:
                         default=d.transfer_scale, help=h["transfer_scale"])
     add_dtw_band_arg(parser)
     add_members_arg(parser)
+    add_velocity_weight_arg(parser)
     parser.add_argument("--out", type=Path, default=d.out, help=h["out"])
     parser.add_argument("--cache", type=Path, default=d.cache, help=h["cache"])
 
@@ -236,6 +251,14 @@ def add_members_arg(parser: argparse.ArgumentParser) -> None:
                             "the experiment's)", f"the experiment's: {default})"))
 
 
+def add_velocity_weight_arg(parser: argparse.ArgumentParser) -> None:
+    """``--velocity-weight W``, shared by every command."""
+    default = ", ".join(f"{name} {spec.velocity_weight:g}" for name, spec in EXPERIMENTS.items())
+    parser.add_argument("--velocity-weight", dest="velocity_weight", type=float, default=None,
+                        help=_field_help()["velocity_weight"].replace(
+                            "the experiment's)", f"the experiment's: {default})"))
+
+
 def _band(text: str) -> int | None:
     if text.lower() == "none":
         return None
@@ -256,4 +279,4 @@ def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
 
 __all__ = ["ALIGNMENTS", "EXPERIMENTS", "METHODS", "TRANSFER_SCALES", "AlphaSchedule",
            "ExperimentSpec", "RunConfig", "add_dtw_band_arg", "add_members_arg", "add_run_args",
-           "run_config_from_args"]
+           "add_velocity_weight_arg", "run_config_from_args"]

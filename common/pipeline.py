@@ -100,12 +100,12 @@ def proxy_data(cfg: RunConfig, source: Mapping[str, Skill], target: Mapping[str,
 
 def embedding_config(cfg: RunConfig) -> EmbeddingConfig:
     """Method settings of this run: epochs from the options, DTW rounds for ifs, the number
-    of ensemble members."""
+    of ensemble members, the velocities' weight in the input."""
     rounds = cfg.dtw_rounds if cfg.alignment == "dtw" else 0
     return EmbeddingConfig(ifs=IFSConfig(epochs=cfg.embedding_epochs, em_rounds=rounds,
                                          dtw_band=cfg.dtw_band),
                            direct=replace(DirectConfig(), epochs=cfg.embedding_epochs),
-                           members=cfg.members)
+                           members=cfg.members, velocity_weight=cfg.velocities)
 
 
 def learn_embedding(cfg: RunConfig, data: ProxyData, say: Say = _quiet) -> FitResult:
@@ -217,4 +217,5 @@ def run_results(cfg: RunConfig, env: Env, logs: Sequence[IterationLog], wall_s: 
         episodes_per_iteration=cfg.samples * len(env.test_conditions), wall_s=wall_s,
         command=command, extra={"cost": [lg.cost for lg in logs],
                                 "proxies": list(cfg.proxy_tasks), "mode": mode,
-                                "embedding_members": cfg.members})
+                                "embedding_members": cfg.members,
+                                "velocity_weight": cfg.velocities})

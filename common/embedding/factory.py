@@ -32,11 +32,14 @@ class EmbeddingConfig:
     """Settings of every method; `fit_embedding` reads the part for the method it fits.
 
     std_floor: floor of the per-dimension std of the state normalisation (state units).
+    velocity_weight: scale of the velocity half of each agent state after the normalisation,
+        relative to the positions' (1: every dimension at unit variance; ``Normalizer.fit``).
     members: how many fits of the method, with different seeds, make the embedding; more than
         one gives an ensemble whose transfer cost is the mean of the members' (EnsembleMap).
     """
 
     std_floor: float = DEFAULT_STD_FLOOR
+    velocity_weight: float = 1.0
     members: int = 1
     ifs: IFSConfig = field(default_factory=IFSConfig)
     cca: CCAConfig = field(default_factory=CCAConfig)
@@ -57,8 +60,8 @@ def fit_embedding_logged(method: str, data: ProxyData, pairing: Pairing | None =
     if cfg.members < 1:
         raise ValueError(f"members must be >= 1, got {cfg.members}")
     pairing = pairing if pairing is not None else time_pairing(data)
-    norms = (Normalizer.fit(data.source_states(), cfg.std_floor),
-             Normalizer.fit(data.target_states(), cfg.std_floor))
+    norms = (Normalizer.fit(data.source_states(), cfg.std_floor, cfg.velocity_weight),
+             Normalizer.fit(data.target_states(), cfg.std_floor, cfg.velocity_weight))
     if cfg.members == 1 or method == "none":
         return _fit_one(method, data, pairing, cfg, seed, norms)
     return ensemble([_fit_one(method, data, pairing, cfg, seed + MEMBER_SEED_STRIDE * k, norms)

@@ -18,10 +18,25 @@ class Normalizer:
     std: np.ndarray
 
     @staticmethod
-    def fit(states: np.ndarray, std_floor: float = DEFAULT_STD_FLOOR) -> Normalizer:
-        """Fit on states [N, d]; `std_floor` is absolute, in the state's own units."""
+    def fit(states: np.ndarray, std_floor: float = DEFAULT_STD_FLOOR,
+            velocity_weight: float = 1.0) -> Normalizer:
+        """Fit on agent states [N, d]; `std_floor` is absolute, in the state's own units.
+
+        `velocity_weight` W (0 < W ≤ 1) divides the std of the second half of the dimensions
+        (every agent state is positions first, velocities second, in equal halves) by W, so
+        that after normalisation the velocities vary W times as much as the positions:
+        W times as loud in a network's first layer, weighing W² in a reconstruction loss.
+        W = 1 is the plain per-dimension normalisation.
+        """
+        if not 0.0 < velocity_weight <= 1.0:
+            raise ValueError(f"velocity_weight must be in (0, 1], got {velocity_weight}")
         x = np.asarray(states, dtype=np.float64)
-        return Normalizer(x.mean(axis=0), np.maximum(x.std(axis=0), std_floor))
+        if velocity_weight != 1.0 and x.shape[-1] % 2:
+            raise ValueError(f"an agent state has positions and velocities in equal halves; "
+                             f"got {x.shape[-1]} dimensions")
+        std = np.maximum(x.std(axis=0), std_floor)
+        std[x.shape[-1] // 2:] /= velocity_weight
+        return Normalizer(x.mean(axis=0), std)
 
     @property
     def dim(self) -> int:

@@ -25,6 +25,7 @@ from common.experiment import (
     add_alpha_args,
     add_dtw_band_arg,
     add_members_arg,
+    add_velocity_weight_arg,
 )
 
 SIZE_OPTIONS = ("skill_iterations", "samples", "T", "dtw_rounds", "embedding_epochs")
@@ -50,6 +51,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                    default=d.transfer_scale, help=h["transfer_scale"])
     add_dtw_band_arg(p)
     add_members_arg(p)
+    add_velocity_weight_arg(p)
     p.add_argument("--out", type=Path, default=None,
                    help="report folder (default docs/results/<experiment>)")
     p.add_argument("--cache", type=Path, default=d.cache, help=h["cache"])
@@ -65,7 +67,8 @@ def sweep_from_args(ns: argparse.Namespace) -> SweepConfig:
     base = RunConfig(experiment=ns.experiment, iterations=iterations, alpha=ns.alpha,
                      late_alpha=ns.late_alpha, decay_from=ns.decay_from,
                      transfer_scale=ns.transfer_scale, dtw_band=ns.dtw_band,
-                     embedding_members=ns.embedding_members, cache=ns.cache,
+                     embedding_members=ns.embedding_members,
+                     velocity_weight=ns.velocity_weight, cache=ns.cache,
                      **sizes)
     out = ns.out or Path("docs/results") / ns.experiment
     return SweepConfig(ns.experiment, tuple(ns.methods), tuple(ns.alignments), ns.ablation,

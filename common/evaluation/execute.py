@@ -45,6 +45,7 @@ def config_record(cfg: RunConfig) -> dict:
     record.pop("out"), record.pop("cache")
     record["proxies"] = list(cfg.proxy_tasks)
     record["embedding_members"] = cfg.members
+    record["velocity_weight"] = cfg.velocities
     record["code"] = code_fingerprint(RUN_CODE)
     record["versions"] = package_versions(RESULT_PACKAGES)
     return record

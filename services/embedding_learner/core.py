@@ -51,8 +51,9 @@ def fit_tag(cfg: RunConfig) -> str:
     """Names the fits of one learner configuration (another method fits and stores apart)."""
     band = "" if cfg.dtw_band is None else f"-b{cfg.dtw_band}"
     members = "" if cfg.members == 1 else f"-k{cfg.members}"
+    velocities = "" if cfg.velocities == 1 else f"-v{cfg.velocities:g}"
     return (f"{cfg.method}-{cfg.alignment}-e{cfg.embedding_epochs}-r{cfg.dtw_rounds}{band}"
-            f"{members}-s{cfg.seed}-{'+'.join(cfg.proxy_tasks)}")
+            f"{members}{velocities}-s{cfg.seed}-{'+'.join(cfg.proxy_tasks)}")
 
 
 def _file_name(trajectory_id: str) -> str:
