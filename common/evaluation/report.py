@@ -262,8 +262,8 @@ def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
              + ", ".join(f"{v} {k}" for k, v in counts.items()),
              f"- run options: {base}",
              f"- transfer weight: {describe_schedule(sweep.base.alpha_schedule)}",
-             f"- embedding members: {sweep.base.members}; velocity weight of the embedding's "
-             f"input: {sweep.base.velocities:g}",
+             f"- embedding members: {sweep.base.members}",
+             f"- velocity weight of the embedding's input: {sweep.base.velocities:g}",
              f"- intervals: 95% percentile bootstrap over seeds ({BOOTSTRAP_DRAWS} draws, "
              f"generator seed {BOOTSTRAP_SEED}); iterations to a level are read off the mean "
              "curve; AUC is the mean success over the iterations (1 = success throughout); wall "

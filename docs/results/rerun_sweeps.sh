@@ -8,10 +8,17 @@
 # which curves changed, and the README's figures are read off the new reports.
 # RESUME=1 keeps the skill cache of an interrupted rerun: finished runs (their config.json
 # matches) and cached skills are reused, so a rerun can be finished over several sittings.
+# CHAINS=pull (or button) runs one experiment's sweeps only, after a change of its code path.
 set -euo pipefail
 LOGS=${LOGS:-runs/rerun-logs}
 CACHE=${CACHE:-runs/rerun-cache}
-[ "${RESUME:-0}" = 1 ] || rm -rf "$CACHE"
+CHAINS=${CHAINS:-button pull}
+for chain in $CHAINS; do
+    case $chain in button|pull) ;; *) echo "unknown chain $chain (button, pull)" >&2; exit 2;; esac
+done
+if [ "${RESUME:-0}" != 1 ]; then
+    for chain in $CHAINS; do rm -rf "$CACHE/$chain" "$CACHE/${chain}_more"; done
+fi
 mkdir -p "$LOGS"
 ev() { python -m common.evaluation "$@"; }
 ALL="0 1 2 3 4 5 6 7 8 9 10 11 12 13 14"
@@ -61,12 +68,11 @@ PY
     rm -rf "$tmp"
 }
 
-button >> "$LOGS/button.log" 2>&1 &
-b=$!
-pull >> "$LOGS/pull.log" 2>&1 &
-p=$!
-wait $b
-wait $p
-combined button > "$LOGS/combined-button.log" 2>&1
-combined pull > "$LOGS/combined-pull.log" 2>&1
+pids=()
+for chain in $CHAINS; do
+    "$chain" >> "$LOGS/$chain.log" 2>&1 &
+    pids+=($!)
+done
+for pid in "${pids[@]}"; do wait "$pid"; done
+for chain in $CHAINS; do combined "$chain" > "$LOGS/combined-$chain.log" 2>&1; done
 echo "done: logs in $LOGS"

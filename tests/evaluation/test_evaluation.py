@@ -107,6 +107,8 @@ def test_report_has_its_files_and_columns(report):
     for needle in ("python -m common.evaluation", "mujoco", "torch", "numpy",
                    "eclipse-zenoh", "machine cores", "| ifs-time |", "- transfer weight: α = ",
                    f"- embedding members: {EXPERIMENTS['pull'].embedding_members}\n",
+                   f"- velocity weight of the embedding's input: "
+                   f"{EXPERIMENTS['pull'].velocity_weight:g}\n",
                    "## Per seed", "| curve | seed 0 | seed 1 |"):
         assert needle in text
 

@@ -7,7 +7,9 @@ the repo root::
 
 Everything else is the run's own: the same proxy demos (their velocity halves left out), the
 same method, pairing, ensemble and training, the same transfer cost, α schedule and source
-demonstrations. It asks what ``velocity_probe.py`` (``../pull-cond7-diagnosis/``) suggests: the
+demonstrations (the velocity weight does not apply: there are no velocities to weigh, so
+the fit reads its position halves at ``--velocity-weight 1``, as every run here was made). It
+asks what ``velocity_probe.py`` (``../pull-cond7-diagnosis/``) suggests: the
 learned space misreads the hand along pull's paths partly because pull's velocities lie outside
 the reach demos'; a space that never sees velocities cannot extrapolate in them. A departure
 from the paper (whose state includes the velocities), so not an option of the product.
@@ -21,7 +23,7 @@ limit_threads()
 
 import argparse  # noqa: E402
 import sys  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
+from dataclasses import dataclass, replace  # noqa: E402
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
@@ -82,7 +84,7 @@ def learn_on_positions(cfg: RunConfig, data: ProxyData, say=lambda _m: None) -> 
     """The run's own embedding fit, on the position halves of the proxy demos."""
     half = ProxyData(_halves(data.source), _halves(data.target), data.source_robot,
                      data.target_robot)
-    fit: FitResult = pipeline.learn_embedding(cfg, half, say)
+    fit: FitResult = pipeline.learn_embedding(replace(cfg, velocity_weight=1.0), half, say)
     say(f"embedding input: positions only ({half.source_dim} + {half.target_dim} dims)")
     return _Fit(PositionsOnly(fit.embedding))
 
