@@ -6,7 +6,7 @@ import argparse
 import numpy as np
 import pytest
 
-from common.embedding.normalize import Normalizer
+from common.embedding.normalize import DEFAULT_STD_FLOOR, Normalizer
 from common.evaluation.execute import config_record
 from common.experiment import RunConfig, add_run_args, run_config_from_args
 from common.pipeline import embedding_config
@@ -31,7 +31,7 @@ def test_the_weight_divides_only_the_velocity_halfs_std():
 def test_weight_one_is_the_plain_normalisation_exactly():
     x = _states(1)
     assert np.array_equal(Normalizer.fit(x, velocity_weight=1.0).std,
-                          np.maximum(x.std(axis=0), 1e-3))
+                          np.maximum(x.std(axis=0), DEFAULT_STD_FLOOR))
 
 
 @pytest.mark.parametrize("weight", [0.0, -0.5, 1.5])
