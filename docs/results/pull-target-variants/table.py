@@ -6,7 +6,8 @@
 One row per ``NAME.json``: mean success at the iterations asked for (1-based), AUC (the mean
 success over all iterations) with its 95% bootstrap interval over seeds, and, paired by seed
 against the baseline, the differences of AUC and of success at the first iteration asked for.
-Only the seeds every file holds are used.
+Only the seeds every file holds are used. ``--runs ROOT ...`` adds a row per folder
+``ROOT/NAME/`` of runs (``NAME/seed<k>/results.json``, as ``run_local.py --inproc --out`` writes).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from common.evaluation.stats import bootstrap_ci
+from common.results import load_results
 
 
 def load(folder: Path) -> dict[str, dict[int, list[float]]]:
@@ -27,6 +29,16 @@ def load(folder: Path) -> dict[str, dict[int, list[float]]]:
         data = json.loads(path.read_text())
         if "success_rate" in data:
             out[path.stem] = {int(k): v for k, v in data["success_rate"].items()}
+    return out
+
+
+def load_runs(root: Path) -> dict[str, dict[int, list[float]]]:
+    """The success curves by seed of every ``root/NAME/seed<k>/results.json``, by NAME."""
+    out = {}
+    for folder in sorted(p for p in root.iterdir() if p.is_dir()):
+        runs = [load_results(r) for r in sorted(folder.glob("seed*/results.json"))]
+        if runs:
+            out[folder.name] = {r.seed: r.success_rate for r in runs}
     return out
 
 
@@ -59,8 +71,13 @@ def main() -> None:
     p.add_argument("folder", type=Path)
     p.add_argument("--baseline", default="default")
     p.add_argument("--at", type=int, nargs="+", default=[7, 10, 15])
+    p.add_argument("--runs", type=Path, nargs="+", default=[],
+                   help="roots whose NAME/seed<k>/results.json runs add a row NAME each")
     a = p.parse_args()
-    print(table(load(a.folder), a.baseline, a.at))
+    curves = load(a.folder)
+    for root in a.runs:
+        curves.update(load_runs(root))
+    print(table(curves, a.baseline, a.at))
 
 
 if __name__ == "__main__":

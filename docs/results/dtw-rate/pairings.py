@@ -1,0 +1,98 @@
+"""How close each DTW pairing comes to the true one when the target's proxy demos are re-timed
+(run from the repo root)::
+
+    python docs/results/dtw-rate/pairings.py --gamma 1.5 [--gamma-spread 1.5] --seeds 100 102 \\
+        --methods ifs cca --cache runs/cache
+
+For each seed: the button proxy data of a run (skills learned or loaded from ``--cache``), the
+target's demos re-timed as ``run.py`` does (the same exponents for the same seed), then the
+embedding of each method fitted with ``--alignment dtw`` exactly as a run fits it (``ifs``
+re-pairs in its own MLP space while it trains on; the other methods are refitted after each
+re-pairing in their own space). Printed per pairing (the time pairing first): pairs, the mean
+|target step − true partner| (steps) and the mean distance between the paired target state and
+the one the true partner shows, in units of the target states' per-dimension spread (``state
+error``: 0 for the true pairing; steps count errors in still stretches too, where every step
+shows the same state), and which target step source steps 10, 20 and 40 are paired with against
+their true partners (means over the trajectory pairs).
+"""
+
+from __future__ import annotations
+
+from common.threads import limit_threads
+
+limit_threads()
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+from dataclasses import replace  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from run import demo_gammas, pairing_error, retimed_data, true_partner  # noqa: E402
+
+from common.embedding.data import ProxyData  # noqa: E402
+from common.embedding.pairing import Pairing, time_pairing  # noqa: E402
+from common.experiment import RunConfig  # noqa: E402
+from common.pipeline import learn_embedding, proxy_data, proxy_skills  # noqa: E402
+
+
+def state_error(pairing: Pairing, original: ProxyData, retimed: ProxyData) -> float:
+    """Mean ‖(retimed target[j] − original target[i]) / spread‖ over the pairs (i, j): the
+    original target's step i is what the true partner of source step i shows."""
+    spread = np.concatenate(list(original.target.values())).std(0)
+    spread = np.where(spread > 0, spread, 1.0)
+    errs = [np.linalg.norm((retimed.target[kt][idx[:, 1]] - original.target[kt][idx[:, 0]])
+                           / spread, axis=1) for (_, kt), idx in pairing.pairs.items()]
+    return float(np.concatenate(errs).mean())
+
+
+def partner_of(pairing: Pairing, step: int) -> float:
+    """The target step paired with source step ``step``, averaged over the trajectory pairs."""
+    return float(np.mean([idx[idx[:, 0] == step, 1].mean() for idx in pairing.pairs.values()]))
+
+
+def true_partner_of(pairing: Pairing, retimed: ProxyData, gammas: dict, step: int) -> float:
+    """The true partner of source step ``step``, averaged over the trajectory pairs."""
+    return float(np.mean([true_partner(len(retimed.target[kt]), gammas[kt])(step)
+                          for _, kt in pairing.pairs]))
+
+
+SHOWN_STEPS = (10, 20, 40)
+
+
+def row(name: str, pairing: Pairing, original: ProxyData, retimed: ProxyData,
+        gammas: dict) -> str:
+    partners = " | ".join(
+        f"{partner_of(pairing, i):.1f} / {true_partner_of(pairing, retimed, gammas, i):.1f}"
+        for i in SHOWN_STEPS)
+    return (f"| {name} | {pairing.n_pairs} | {pairing_error(pairing, retimed, gammas):.2f} | "
+            f"{state_error(pairing, original, retimed):.3f} | {partners} |")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--gamma", type=float, default=1.5)
+    p.add_argument("--gamma-spread", dest="gamma_spread", type=float, default=1.0)
+    p.add_argument("--seeds", type=int, nargs="+", default=[100])
+    p.add_argument("--methods", nargs="+", default=["ifs", "cca"])
+    p.add_argument("--cache", type=Path, required=True)
+    args = p.parse_args()
+    shown = " | ".join(f"partner of {i}: paired / true" for i in SHOWN_STEPS)
+    print(f"| seed, pairing | pairs | step error | state error | {shown} |\n" + "|---" * 7 + "|")
+    for seed in args.seeds:
+        cfg = RunConfig(experiment="button", alignment="dtw", seed=seed, cache=args.cache)
+        original = proxy_data(cfg, proxy_skills(cfg, "arm3"), proxy_skills(cfg, "arm4"))
+        gammas = demo_gammas(original.target, args.gamma, args.gamma_spread, seed)
+        retimed = retimed_data(original, gammas)
+        print(row(f"{seed}, time", time_pairing(retimed, cfg.proxy_tasks), original, retimed,
+                  gammas), flush=True)
+        for method in args.methods:
+            fit = learn_embedding(replace(cfg, method=method), retimed)
+            print(row(f"{seed}, {method} DTW", fit.pairing, original, retimed, gammas),
+                  flush=True)
+
+
+if __name__ == "__main__":
+    main()
