@@ -13,7 +13,9 @@ re-pairing in their own space). Printed per pairing (the time pairing first): pa
 the one the true partner shows, in units of the target states' per-dimension spread (``state
 error``: 0 for the true pairing; steps count errors in still stretches too, where every step
 shows the same state), and which target step source steps 10, 20 and 40 are paired with against
-their true partners (means over the trajectory pairs).
+their true partners (means over the trajectory pairs). ``--first-epochs N`` trains ifs's first
+round N epochs only, so that the first re-pairing happens in a space that has not yet fitted the
+time pairs closely (the product has no such option).
 """
 
 from __future__ import annotations
@@ -28,12 +30,16 @@ from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
+import torch  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from run import demo_gammas, pairing_error, retimed_data, true_partner  # noqa: E402
 
+from common.embedding import factory, ifs  # noqa: E402
 from common.embedding.data import ProxyData  # noqa: E402
-from common.embedding.pairing import Pairing, time_pairing  # noqa: E402
+from common.embedding.embedding import FitResult  # noqa: E402
+from common.embedding.normalize import Normalizer  # noqa: E402
+from common.embedding.pairing import Pairing, dtw_repair, time_pairing  # noqa: E402
 from common.experiment import RunConfig  # noqa: E402
 from common.pipeline import learn_embedding, proxy_data, proxy_skills  # noqa: E402
 
@@ -71,6 +77,23 @@ def row(name: str, pairing: Pairing, original: ProxyData, retimed: ProxyData,
             f"{state_error(pairing, original, retimed):.3f} | {partners} |")
 
 
+def short_first_round(first_epochs: int):
+    """ifs's fit with its first round (on the time pairs, before the first re-pairing) trained
+    ``first_epochs`` epochs instead of ``cfg.epochs``; the later rounds as the product's."""
+    def fit(data: ProxyData, pairing: Pairing, cfg: ifs.IFSConfig, seed: int,
+            norms: tuple[Normalizer, Normalizer]) -> FitResult:
+        gen = torch.Generator().manual_seed(seed)
+        nets = ifs._init_nets(data.source_dim, data.target_dim, cfg, gen)
+        logs = ifs._train_round(nets, data, pairing, norms, cfg, first_epochs, gen, 0)
+        for r in range(1, cfg.em_rounds + 1):
+            emb = ifs._embedding(nets, *norms, pairing.version)
+            pairing = dtw_repair(data, pairing, emb.f, emb.g, cfg.dtw_band)
+            logs += ifs._train_round(nets, data, pairing, norms, cfg, cfg.epochs, gen, r)
+        return FitResult(ifs._embedding(nets, *norms, pairing.version), pairing, tuple(logs),
+                         {"mean_step_offset": ifs._mean_offset(pairing)})
+    return fit
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--gamma", type=float, default=1.5)
@@ -78,7 +101,12 @@ def main() -> None:
     p.add_argument("--seeds", type=int, nargs="+", default=[100])
     p.add_argument("--methods", nargs="+", default=["ifs", "cca"])
     p.add_argument("--cache", type=Path, required=True)
+    p.add_argument("--first-epochs", dest="first_epochs", type=int, default=None,
+                   help="train ifs's first round this many epochs before the first re-pairing "
+                        "(the script's own; default: the product's, --embedding-epochs)")
     args = p.parse_args()
+    if args.first_epochs is not None:
+        factory.fit_ifs = short_first_round(args.first_epochs)
     shown = " | ".join(f"partner of {i}: paired / true" for i in SHOWN_STEPS)
     print(f"| seed, pairing | pairs | step error | state error | {shown} |\n" + "|---" * 7 + "|")
     for seed in args.seeds:
