@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from common.results import load_results
+from common.evaluation.variants import load_settings
 
 
 def _row(name: str, runs: list[dict]) -> str:
@@ -34,12 +34,8 @@ def _row(name: str, runs: list[dict]) -> str:
 
 def summary_rows(root: Path) -> list[str]:
     """One Markdown row per setting folder of ``root``."""
-    rows = []
-    for folder in sorted(p for p in root.iterdir() if p.is_dir()):
-        runs = [load_results(p).extra for p in sorted(folder.glob("seed*/results.json"))]
-        if runs:
-            rows.append(_row(f"{root.name}/{folder.name}", runs))
-    return rows
+    return [_row(f"{root.name}/{name}", [r.extra for _, r in sorted(runs.items())])
+            for name, runs in load_settings([root]).items()]
 
 
 def main() -> None:

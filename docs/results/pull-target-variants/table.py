@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from common.evaluation.stats import bootstrap_ci
-from common.results import load_results
+from common.evaluation.variants import load_settings
 
 
 def load(folder: Path) -> dict[str, dict[int, list[float]]]:
@@ -34,12 +34,8 @@ def load(folder: Path) -> dict[str, dict[int, list[float]]]:
 
 def load_runs(root: Path) -> dict[str, dict[int, list[float]]]:
     """The success curves by seed of every ``root/NAME/seed<k>/results.json``, by NAME."""
-    out = {}
-    for folder in sorted(p for p in root.iterdir() if p.is_dir()):
-        runs = [load_results(r) for r in sorted(folder.glob("seed*/results.json"))]
-        if runs:
-            out[folder.name] = {r.seed: r.success_rate for r in runs}
-    return out
+    return {name: {seed: r.success_rate for seed, r in runs.items()}
+            for name, runs in load_settings([root]).items()}
 
 
 def _ci(x: np.ndarray, signed: bool = False) -> str:
