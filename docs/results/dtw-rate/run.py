@@ -37,7 +37,7 @@ limit_threads()
 
 import argparse  # noqa: E402
 import sys  # noqa: E402
-from collections.abc import Iterable, Mapping  # noqa: E402
+from collections.abc import Callable, Iterable, Mapping  # noqa: E402
 
 import numpy as np  # noqa: E402
 
@@ -70,7 +70,7 @@ def retime(states: np.ndarray, gamma: float) -> np.ndarray:
     return out
 
 
-def true_partner(T: int, gamma: float):
+def true_partner(T: int, gamma: float) -> Callable[[np.ndarray], np.ndarray]:
     """Source step i -> the (fractional) target step j that shows the source's time i,
     w(j) = i."""
     def partner(i):
