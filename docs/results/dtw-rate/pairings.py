@@ -2,20 +2,21 @@
 (run from the repo root)::
 
     python docs/results/dtw-rate/pairings.py --gamma 1.5 [--gamma-spread 1.5] --seeds 100 102 \\
-        --methods ifs cca --cache runs/cache
+        --methods ifs cca [--experiment pull] --cache runs/cache
 
-For each seed: the button proxy data of a run (skills learned or loaded from ``--cache``), the
-target's demos re-timed as ``run.py`` does (the same exponents for the same seed), then the
-embedding of each method fitted with ``--alignment dtw`` exactly as a run fits it (``ifs``
-re-pairs in its own MLP space while it trains on; the other methods are refitted after each
-re-pairing in their own space). Printed per pairing (the time pairing first): pairs, the mean
-|target step − true partner| (steps) and the mean distance between the paired target state and
-the one the true partner shows, in units of the target states' per-dimension spread (``state
-error``: 0 for the true pairing; steps count errors in still stretches too, where every step
-shows the same state), and which target step source steps 10, 20 and 40 are paired with against
-their true partners (means over the trajectory pairs). ``--first-epochs N`` trains ifs's first
-round N epochs only, so that the first re-pairing happens in a space that has not yet fitted the
-time pairs closely (the product has no such option).
+For each seed: the proxy data of a run of ``--experiment`` (button by default; skills learned or
+loaded from ``--cache``), the target's demos re-timed as ``run.py`` does (the same exponents for
+the same seed), then the embedding of each method fitted with ``--alignment dtw`` exactly as a
+run fits it (``ifs`` re-pairs in its own MLP space while it trains on; the other methods are
+refitted after each re-pairing in their own space). Printed per pairing (the time pairing
+first): pairs, the mean |target step − true partner| (steps) and the mean distance between the
+paired target state and the one the true partner shows, in units of the target states'
+per-dimension spread (``state error``: 0 for the true pairing; steps count errors in still
+stretches too, where every step shows the same state), and which target step source steps 10, 20
+and 40 are paired with against their true partners (means over the trajectory pairs).
+``--first-epochs N`` trains ifs's first round N epochs only, so that the first re-pairing
+happens in a space that has not yet fitted the time pairs closely (the product has no such
+option).
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ from common.embedding.data import ProxyData  # noqa: E402
 from common.embedding.embedding import FitResult  # noqa: E402
 from common.embedding.normalize import Normalizer  # noqa: E402
 from common.embedding.pairing import Pairing, dtw_repair, time_pairing  # noqa: E402
-from common.experiment import RunConfig  # noqa: E402
+from common.experiment import EXPERIMENTS, RunConfig  # noqa: E402
 from common.pipeline import learn_embedding, proxy_data, proxy_skills  # noqa: E402
 
 
@@ -98,6 +99,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--gamma", type=float, default=1.5)
     p.add_argument("--gamma-spread", dest="gamma_spread", type=float, default=1.0)
+    p.add_argument("--experiment", choices=sorted(EXPERIMENTS), default="button")
     p.add_argument("--seeds", type=int, nargs="+", default=[100])
     p.add_argument("--methods", nargs="+", default=["ifs", "cca"])
     p.add_argument("--cache", type=Path, required=True)
@@ -110,8 +112,9 @@ def main() -> None:
     shown = " | ".join(f"partner of {i}: paired / true" for i in SHOWN_STEPS)
     print(f"| seed, pairing | pairs | step error | state error | {shown} |\n" + "|---" * 7 + "|")
     for seed in args.seeds:
-        cfg = RunConfig(experiment="button", alignment="dtw", seed=seed, cache=args.cache)
-        original = proxy_data(cfg, proxy_skills(cfg, "arm3"), proxy_skills(cfg, "arm4"))
+        cfg = RunConfig(experiment=args.experiment, alignment="dtw", seed=seed, cache=args.cache)
+        original = proxy_data(cfg, proxy_skills(cfg, cfg.spec.source_robot),
+                              proxy_skills(cfg, cfg.spec.target_robot))
         gammas = demo_gammas(original.target, args.gamma, args.gamma_spread, seed)
         retimed = retimed_data(original, gammas)
         print(row(f"{seed}, time", time_pairing(retimed, cfg.proxy_tasks), original, retimed,

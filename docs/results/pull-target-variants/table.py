@@ -7,7 +7,8 @@ One row per ``NAME.json``: mean success at the iterations asked for (1-based), A
 success over all iterations) with its 95% bootstrap interval over seeds, and, paired by seed
 against the baseline, the differences of AUC and of success at the first iteration asked for.
 Only the seeds every file holds are used. ``--runs ROOT ...`` adds a row per folder
-``ROOT/NAME/`` of runs (``NAME/seed<k>/results.json``, as ``run_local.py --inproc --out`` writes).
+``ROOT/NAME/`` of runs (``NAME/seed<k>/results.json``, as ``run_local.py --inproc --out`` writes);
+``LABEL=ROOT`` names those rows ``LABEL NAME`` (to tell two roots' ``time`` apart).
 """
 
 from __future__ import annotations
@@ -67,12 +68,15 @@ def main() -> None:
     p.add_argument("folder", type=Path)
     p.add_argument("--baseline", default="default")
     p.add_argument("--at", type=int, nargs="+", default=[7, 10, 15])
-    p.add_argument("--runs", type=Path, nargs="+", default=[],
-                   help="roots whose NAME/seed<k>/results.json runs add a row NAME each")
+    p.add_argument("--runs", nargs="+", default=[],
+                   help="roots (ROOT or LABEL=ROOT) whose NAME/seed<k>/results.json runs add a "
+                        "row NAME (or LABEL NAME) each")
     a = p.parse_args()
     curves = load(a.folder)
-    for root in a.runs:
-        curves.update(load_runs(root))
+    for spec in a.runs:
+        label, _, root = spec.rpartition("=")
+        prefix = f"{label} " if label else ""
+        curves.update({prefix + name: c for name, c in load_runs(Path(root)).items()})
     print(table(curves, a.baseline, a.at))
 
 
