@@ -112,7 +112,10 @@ def main() -> None:
     shown = " | ".join(f"partner of {i}: paired / true" for i in SHOWN_STEPS)
     print(f"| seed, pairing | pairs | step error | state error | {shown} |\n" + "|---" * 7 + "|")
     for seed in args.seeds:
-        cfg = RunConfig(experiment=args.experiment, alignment="dtw", seed=seed, cache=args.cache)
+        # one member: an ensemble's pairing is its first member's, fitted with the same seed and
+        # normalisers as a single fit, so the others would be fitted for nothing
+        cfg = RunConfig(experiment=args.experiment, alignment="dtw", seed=seed, cache=args.cache,
+                        embedding_members=1)
         original = proxy_data(cfg, proxy_skills(cfg, cfg.spec.source_robot),
                               proxy_skills(cfg, cfg.spec.target_robot))
         gammas = demo_gammas(original.target, args.gamma, args.gamma_spread, seed)
