@@ -96,6 +96,9 @@ class RunConfig:
         dtw_rounds: DTW re-pairing rounds when alignment is dtw.
         dtw_band: half-width in steps of the Sakoe-Chiba band that keeps the DTW re-pairing
             near the diagonal (none: unconstrained).
+        dtw_min_gain: a trajectory pair keeps its alignment unless DTW's re-pairing lowers its
+            summed feature distance by more than this fraction, in [0, 1), and a re-pairing
+            that changes nothing ends the DTW rounds (0: DTW's always, every round run).
         embedding_epochs: training epochs of the learned embedding (ifs, direct).
         embedding_members: fits of the method (seeds seed + 1000·k) whose mean transfer cost
             guides the target, an ensemble (default: the experiment's).
@@ -121,6 +124,7 @@ class RunConfig:
     transfer_scale: str = "unit"
     dtw_rounds: int = 3
     dtw_band: int | None = None
+    dtw_min_gain: float = 0.0
     embedding_epochs: int = 200
     embedding_members: int | None = None
     velocity_weight: float | None = None
@@ -138,6 +142,8 @@ class RunConfig:
             raise ValueError(f"decay_from must be >= 0, got {self.decay_from}")
         if self.embedding_members is not None and self.embedding_members < 1:
             raise ValueError(f"embedding_members must be >= 1, got {self.embedding_members}")
+        if not 0.0 <= self.dtw_min_gain < 1.0:
+            raise ValueError(f"dtw_min_gain must be in [0, 1), got {self.dtw_min_gain}")
         if self.velocity_weight is not None and not 0.0 < self.velocity_weight <= 1.0:
             raise ValueError(f"velocity_weight must be in (0, 1], got {self.velocity_weight}")
 
@@ -218,9 +224,7 @@ def add_run_args(parser: argparse.ArgumentParser) -> None:
     add_alpha_args(parser)
     parser.add_argument("--transfer-scale", dest="transfer_scale", choices=TRANSFER_SCALES,
                         default=d.transfer_scale, help=h["transfer_scale"])
-    add_dtw_band_arg(parser)
-    add_members_arg(parser)
-    add_velocity_weight_arg(parser)
+    add_embedding_args(parser)
     parser.add_argument("--out", type=Path, default=d.out, help=h["out"])
     parser.add_argument("--cache", type=Path, default=d.cache, help=h["cache"])
 
@@ -236,27 +240,21 @@ def add_alpha_args(parser: argparse.ArgumentParser) -> None:
                         help=h["decay_from"])
 
 
-def add_dtw_band_arg(parser: argparse.ArgumentParser) -> None:
-    """``--dtw-band N`` (``--dtw-band none``: unconstrained), shared by every command."""
-    d = RunConfig().dtw_band
-    parser.add_argument("--dtw-band", dest="dtw_band", type=_band, default=d,
-                        help=f"{_field_help()['dtw_band']} (default {d})")
-
-
-def add_members_arg(parser: argparse.ArgumentParser) -> None:
-    """``--embedding-members K``, shared by every command."""
-    default = ", ".join(f"{name} {spec.embedding_members}" for name, spec in EXPERIMENTS.items())
-    parser.add_argument("--embedding-members", dest="embedding_members", type=int, default=None,
-                        help=_field_help()["embedding_members"].replace(
-                            "the experiment's)", f"the experiment's: {default})"))
-
-
-def add_velocity_weight_arg(parser: argparse.ArgumentParser) -> None:
-    """``--velocity-weight W``, shared by every command."""
-    default = ", ".join(f"{name} {spec.velocity_weight:g}" for name, spec in EXPERIMENTS.items())
-    parser.add_argument("--velocity-weight", dest="velocity_weight", type=float, default=None,
-                        help=_field_help()["velocity_weight"].replace(
-                            "the experiment's)", f"the experiment's: {default})"))
+def add_embedding_args(parser: argparse.ArgumentParser) -> None:
+    """``--dtw-band``, ``--dtw-min-gain``, ``--embedding-members``, ``--velocity-weight``:
+    the embedding options shared by every command."""
+    h, d = _field_help(), RunConfig()
+    parser.add_argument("--dtw-band", dest="dtw_band", type=_band, default=d.dtw_band,
+                        help=f"{h['dtw_band']} (default {d.dtw_band})")
+    parser.add_argument("--dtw-min-gain", dest="dtw_min_gain", type=float,
+                        default=d.dtw_min_gain, help=f"{h['dtw_min_gain']} (default "
+                                                     f"{d.dtw_min_gain:g})")
+    for name, kind in (("embedding_members", int), ("velocity_weight", float)):
+        default = ", ".join(f"{experiment} {getattr(spec, name):g}"
+                            for experiment, spec in EXPERIMENTS.items())
+        parser.add_argument("--" + name.replace("_", "-"), dest=name, type=kind, default=None,
+                            help=h[name].replace("the experiment's)",
+                                                 f"the experiment's: {default})"))
 
 
 def _band(text: str) -> int | None:
@@ -278,5 +276,5 @@ def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
 
 
 __all__ = ["ALIGNMENTS", "EXPERIMENTS", "METHODS", "TRANSFER_SCALES", "AlphaSchedule",
-           "ExperimentSpec", "RunConfig", "add_dtw_band_arg", "add_members_arg", "add_run_args",
-           "add_velocity_weight_arg", "run_config_from_args"]
+           "ExperimentSpec", "RunConfig", "add_embedding_args", "add_run_args",
+           "run_config_from_args"]

@@ -11,6 +11,7 @@ import sys
 import time
 from collections.abc import Callable
 
+from common.embedding import mean_step_offset
 from common.embedding_quality import embedding_quality
 from common.experiment import RunConfig
 from common.pipeline import (
@@ -35,12 +36,14 @@ def run_inproc(cfg: RunConfig, say: Callable[[str], None] = print,
     keeps the final policies for its image strips)."""
     t0 = time.perf_counter()
     spec = cfg.spec
-    emb, fbars, quality = None, None, None
+    emb, fbars, quality, pairing = None, None, None, None
     if cfg.method not in ("none", "shaped"):
         source = proxy_skills(cfg, spec.source_robot, say)
         target = proxy_skills(cfg, spec.target_robot, say)
         source_test = source_test_skill(cfg, say)
-        emb = learn_embedding(cfg, proxy_data(cfg, source, target), say).embedding
+        fit = learn_embedding(cfg, proxy_data(cfg, source, target), say)
+        emb, pairing = fit.embedding, {"version": fit.pairing.version,
+                                       "mean_step_offset": mean_step_offset(fit.pairing)}
         fbars = all_feature_targets(emb, source_test)
         quality = embedding_quality(emb, source, target).as_dict()
         say("embedding on held-out proxy episodes: " + ", ".join(
@@ -60,6 +63,7 @@ def run_inproc(cfg: RunConfig, say: Callable[[str], None] = print,
                           command if command is not None else " ".join(sys.argv), "inproc")
     if quality is not None:
         results.extra["embedding_quality"] = quality
+        results.extra["pairing"] = pairing
     path = save_results(results, cfg.out)
     say(f"wrote {path} and {cfg.out / 'curve.png'}")
     return results

@@ -29,6 +29,8 @@ from common.embedding import (
     dtw_repair,
     fit_embedding_logged,
     mean_source_features,
+    mean_step_offset,
+    same_pairs,
     time_pairing,
     transfer_cost,
 )
@@ -103,7 +105,7 @@ def embedding_config(cfg: RunConfig) -> EmbeddingConfig:
     of ensemble members, the velocities' weight in the input."""
     rounds = cfg.dtw_rounds if cfg.alignment == "dtw" else 0
     return EmbeddingConfig(ifs=IFSConfig(epochs=cfg.embedding_epochs, em_rounds=rounds,
-                                         dtw_band=cfg.dtw_band),
+                                         dtw_band=cfg.dtw_band, dtw_min_gain=cfg.dtw_min_gain),
                            direct=replace(DirectConfig(), epochs=cfg.embedding_epochs),
                            members=cfg.members, velocity_weight=cfg.velocities)
 
@@ -121,10 +123,15 @@ def learn_embedding(cfg: RunConfig, data: ProxyData, say: Say = _quiet) -> FitRe
     if cfg.alignment == "dtw" and method not in ("ifs", "none"):
         for _ in range(cfg.dtw_rounds):
             pairing = dtw_repair(data, fit.pairing, fit.embedding.f, fit.embedding.g,
-                                 cfg.dtw_band)
+                                 cfg.dtw_band, cfg.dtw_min_gain)
+            if same_pairs(pairing, fit.pairing):
+                break  # refitting on the same pairs would give the same fit
             fit = fit_embedding_logged(method, data, pairing, config, cfg.seed)
     members = f", {cfg.members} members" if cfg.members > 1 and method != "none" else ""
-    say(f"embedding {method} ({cfg.alignment}{members}) fitted on {fit.pairing.n_pairs} pairs")
+    rounds = (f", {fit.pairing.version} DTW round{'s' * (fit.pairing.version != 1)} run, mean "
+              f"step offset {mean_step_offset(fit.pairing):.2f}" if cfg.alignment == "dtw" else "")
+    say(f"embedding {method} ({cfg.alignment}{members}) fitted on {fit.pairing.n_pairs} pairs"
+        f"{rounds}")
     return fit
 
 

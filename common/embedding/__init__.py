@@ -35,7 +35,14 @@ from common.embedding.factory import (
 from common.embedding.ifs import IFSConfig
 from common.embedding.kcca import KCCAConfig
 from common.embedding.normalize import Normalizer
-from common.embedding.pairing import Pairing, dtw_repair, paired_states, time_pairing
+from common.embedding.pairing import (
+    Pairing,
+    dtw_repair,
+    mean_step_offset,
+    paired_states,
+    same_pairs,
+    time_pairing,
+)
 from common.embedding.training import EpochLog
 from common.embedding.transfer import (
     condition_feature_targets,
@@ -50,6 +57,6 @@ __all__ = [
     "MappedEmbedding", "Normalizer", "Pairing", "ProbeResult", "ProxyData", "RandomConfig",
     "TrajKey", "UMAConfig", "alignment_report", "condition_feature_targets",
     "dtw", "dtw_pairing", "dtw_repair", "embedding_from_params", "feature_spread",
-    "fit_embedding", "fit_embedding_logged", "mean_source_features", "paired_states",
-    "ridge_probe", "time_pairing", "transfer_cost",
+    "fit_embedding", "fit_embedding_logged", "mean_source_features", "mean_step_offset",
+    "paired_states", "ridge_probe", "same_pairs", "time_pairing", "transfer_cost",
 ]

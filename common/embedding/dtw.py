@@ -84,9 +84,14 @@ def pairwise_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.sqrt(np.maximum(sq, 0.0))
 
 
+def feature_costs(features_S: np.ndarray, features_T: np.ndarray) -> np.ndarray:
+    """DTW's cost matrix [T_S, T_T] of two feature sequences: Euclidean distances in float64."""
+    return pairwise_distances(np.asarray(features_S, np.float64),
+                              np.asarray(features_T, np.float64))
+
+
 def dtw_pairing(features_S: np.ndarray, features_T: np.ndarray,
                 band: int | None = None) -> np.ndarray:
     """Align two feature sequences [T_S, k] and [T_T, k] by Euclidean-distance DTW (within
     ``band`` steps of the diagonal) -> [K, 2]."""
-    return dtw(pairwise_distances(np.asarray(features_S, np.float64),
-                                  np.asarray(features_T, np.float64)), band)
+    return dtw(feature_costs(features_S, features_T), band)

@@ -4,21 +4,28 @@ Loss per pair (s_S, s_T) of normalised states, averaged over a minibatch:
     w_ae_S ‖s_S − Dec_S(f(s_S))‖² + w_ae_T ‖s_T − Dec_T(g(s_T))‖² + w_sim ‖f(s_S) − g(s_T)‖².
 f and g have untied weights and different input sizes. With `em_rounds > 0` the pairing is
 re-estimated by DTW in the learned feature space after each round of training (§3.2.2), and
-training continues from the current weights on the new pairs.
+training continues from the current weights on the new pairs. With `dtw_min_gain > 0` a
+trajectory pair takes DTW's alignment only on a clear gain (`dtw_repair`), and a re-pairing that
+changes no pair ends the alternation: the time pairs stand and are not trained on longer.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 import torch
 
 from common.embedding.data import ProxyData
 from common.embedding.embedding import FitResult, MappedEmbedding
 from common.embedding.maps import MLPMap, init_mlp, mlp_forward
 from common.embedding.normalize import Normalizer
-from common.embedding.pairing import Pairing, dtw_repair, paired_states
+from common.embedding.pairing import (
+    Pairing,
+    dtw_repair,
+    mean_step_offset,
+    paired_states,
+    same_pairs,
+)
 from common.embedding.training import AdamSchedule, EpochLog, train_adam
 
 
@@ -34,6 +41,9 @@ class IFSConfig:
     em_rounds: DTW re-pairing rounds after the first training (0: keep the given pairing).
     em_epochs: epochs of each later round (None: same as `epochs`).
     dtw_band: Sakoe–Chiba half-width of the re-pairing DTW in steps (None: unconstrained).
+    dtw_min_gain: a trajectory pair takes DTW's re-pairing only if it lowers the pair's summed
+        feature distance by more than this fraction, and a re-pairing that changes nothing
+        ends the rounds (0: DTW's always, every round trained).
     w_ae_S, w_ae_T, w_sim: weights of the two autoencoder terms and of the similarity term.
     """
 
@@ -46,6 +56,7 @@ class IFSConfig:
     em_rounds: int = 0
     em_epochs: int | None = None
     dtw_band: int | None = None
+    dtw_min_gain: float = 0.0
     w_ae_S: float = 1.0
     w_ae_T: float = 1.0
     w_sim: float = 1.0
@@ -109,16 +120,14 @@ def fit_ifs(data: ProxyData, pairing: Pairing, cfg: IFSConfig, seed: int,
     logs = _train_round(nets, data, pairing, norms, cfg, cfg.epochs, gen, 0)
     emb = _embedding(nets, *norms, pairing.version)
     for r in range(1, cfg.em_rounds + 1):
-        pairing = dtw_repair(data, pairing, emb.f, emb.g, cfg.dtw_band)
+        repaired = dtw_repair(data, pairing, emb.f, emb.g, cfg.dtw_band, cfg.dtw_min_gain)
+        if cfg.dtw_min_gain > 0 and same_pairs(repaired, pairing):
+            break
+        pairing = repaired
         epochs = cfg.epochs if cfg.em_epochs is None else cfg.em_epochs
         logs += _train_round(nets, data, pairing, norms, cfg, epochs, gen, r)
         emb = _embedding(nets, *norms, pairing.version)
     info = {"final_loss": logs[-1].loss if logs else float("nan"),
-            "mean_step_offset": _mean_offset(pairing)}
+            "mean_step_offset": mean_step_offset(pairing)}
     return FitResult(emb, pairing, tuple(logs), info)
 
-
-def _mean_offset(pairing: Pairing) -> float:
-    """Mean |source step − target step| over pairs: 0 for time pairing, larger after warping."""
-    return float(np.mean(np.concatenate([np.abs(p[:, 0] - p[:, 1])
-                                         for p in pairing.pairs.values()])))

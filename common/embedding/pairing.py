@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from common.embedding.data import ALL_TASKS, ProxyData, TrajKey, resolve_tasks
-from common.embedding.dtw import dtw_pairing
+from common.embedding.dtw import dtw, feature_costs, path_cost
 
 PairKey = tuple[TrajKey, TrajKey]
 FeatureFn = Callable[[np.ndarray], np.ndarray]
@@ -73,15 +73,37 @@ def paired_states(data: ProxyData, pairing: Pairing) -> tuple[np.ndarray, np.nda
 
 
 def dtw_repair(data: ProxyData, pairing: Pairing, f: FeatureFn, g: FeatureFn,
-               band: int | None = None) -> Pairing:
+               band: int | None = None, min_gain: float = 0.0) -> Pairing:
     """Re-estimate each trajectory pair's alignment by DTW in the feature space (paper §3.2.2),
     within ``band`` steps of the diagonal (``None``: unconstrained).
 
     The trajectory pairs stay those of `pairing`; only the step alignment within each changes.
+    With ``min_gain > 0`` a trajectory pair keeps its current alignment unless DTW's lowers the
+    summed feature distance of its pairs by more than that fraction: a prior that the current
+    (at first the time) pairing is right, which only a clear gain overturns.
     """
-    pairs = {(ks, kt): dtw_pairing(f(data.source[ks]), g(data.target[kt]), band)
-             for ks, kt in pairing.pairs}
+    if not 0.0 <= min_gain < 1.0:
+        raise ValueError(f"min_gain must be in [0, 1), got {min_gain}")
+    pairs = {}
+    for key, current in pairing.pairs.items():
+        cost = feature_costs(f(data.source[key[0]]), g(data.target[key[1]]))
+        path = dtw(cost, band)
+        keep = min_gain > 0 and path_cost(cost, path) > (1 - min_gain) * path_cost(cost, current)
+        pairs[key] = current if keep else path
     return Pairing(pairs, version=pairing.version + 1)
+
+
+def same_pairs(a: Pairing, b: Pairing) -> bool:
+    """Whether two pairings hold the same index pairs for the same trajectory pairs (their
+    versions aside): a re-pairing that changed nothing ends the EM."""
+    return a.pairs.keys() == b.pairs.keys() and all(
+        np.array_equal(idx, b.pairs[key]) for key, idx in a.pairs.items())
+
+
+def mean_step_offset(pairing: Pairing) -> float:
+    """Mean |source step − target step| over the pairs: 0 for time pairing, more after warping."""
+    return float(np.mean(np.concatenate([np.abs(p[:, 0] - p[:, 1])
+                                         for p in pairing.pairs.values()])))
 
 
 def alignment_error(pairing: Pairing, truth: Mapping[PairKey, Callable[[np.ndarray], np.ndarray]]

@@ -23,9 +23,7 @@ from common.experiment import (
     RunConfig,
     _field_help,
     add_alpha_args,
-    add_dtw_band_arg,
-    add_members_arg,
-    add_velocity_weight_arg,
+    add_embedding_args,
 )
 
 SIZE_OPTIONS = ("skill_iterations", "samples", "T", "dtw_rounds", "embedding_epochs")
@@ -49,9 +47,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     add_alpha_args(p)
     p.add_argument("--transfer-scale", dest="transfer_scale", choices=TRANSFER_SCALES,
                    default=d.transfer_scale, help=h["transfer_scale"])
-    add_dtw_band_arg(p)
-    add_members_arg(p)
-    add_velocity_weight_arg(p)
+    add_embedding_args(p)
     p.add_argument("--out", type=Path, default=None,
                    help="report folder (default docs/results/<experiment>)")
     p.add_argument("--cache", type=Path, default=d.cache, help=h["cache"])
@@ -67,6 +63,7 @@ def sweep_from_args(ns: argparse.Namespace) -> SweepConfig:
     base = RunConfig(experiment=ns.experiment, iterations=iterations, alpha=ns.alpha,
                      late_alpha=ns.late_alpha, decay_from=ns.decay_from,
                      transfer_scale=ns.transfer_scale, dtw_band=ns.dtw_band,
+                     dtw_min_gain=ns.dtw_min_gain,
                      embedding_members=ns.embedding_members,
                      velocity_weight=ns.velocity_weight, cache=ns.cache,
                      **sizes)

@@ -8,8 +8,10 @@ from common.embedding import (
     Pairing,
     ProxyData,
     TrajKey,
+    dtw_repair,
     fit_embedding_logged,
     paired_states,
+    same_pairs,
     time_pairing,
 )
 from common.embedding.ifs import IFSConfig
@@ -75,3 +77,60 @@ def test_dtw_em_improves_over_time_pairing():
     before, after = alignment_error(start, truth), alignment_error(fit.pairing, truth)
     assert before > 3.0
     assert after < 0.4 * before
+
+
+def _identity_view_data():
+    """Source and target states in one 2-D space: conditions 0 and 1 run the target's path at
+    τ^1.8 (DTW's alignment sums about 0.3 of the diagonal's distance), conditions 2 and 3 at the
+    source's pace, where only the noise moves DTW off the diagonal (by 2–3% of the distance)."""
+    from .synthetic import latent_path
+
+    rng = np.random.default_rng(3)
+    tau = np.linspace(0.0, 1.0, 40)
+    src, tgt = {}, {}
+    for c in range(4):
+        key = TrajKey("reach", c, 0)
+        src[key] = latent_path(0, c, tau)
+        tgt[key] = latent_path(0, c, tau ** (1.8 if c < 2 else 1.0))
+        tgt[key] = tgt[key] + 0.05 * rng.normal(size=tgt[key].shape)
+    return ProxyData(src, tgt)
+
+
+def test_dtw_min_gain_keeps_the_alignment_unless_dtw_gains_enough():
+    data = _identity_view_data()
+    start = time_pairing(data)
+    same = lambda x: x  # noqa: E731
+    free = dtw_repair(data, start, same, same)
+    prior = dtw_repair(data, start, same, same, min_gain=0.2)
+    assert prior.version == free.version == 1
+    for (ks, kt), idx in prior.pairs.items():
+        if ks.condition < 2:     # warped: DTW's alignment, far off the diagonal
+            np.testing.assert_array_equal(idx, free.pairs[(ks, kt)])
+            assert np.abs(idx[:, 0] - idx[:, 1]).max() > 5
+        else:                    # same pace: the time pairs kept, though DTW's differ
+            np.testing.assert_array_equal(idx, start.pairs[(ks, kt)])
+    assert not same_pairs(free, start)
+    assert not same_pairs(prior, free) and same_pairs(prior, prior)
+    assert same_pairs(dtw_repair(data, start, same, same, min_gain=0.9), start)
+    with pytest.raises(ValueError, match="min_gain"):
+        dtw_repair(data, start, same, same, min_gain=1.0)
+
+
+def test_em_stops_when_a_repairing_changes_nothing():
+    """With every re-pairing refused the DTW rounds end at once: the fit is the time pairing's."""
+    from .synthetic import two_view_data
+
+    data, _, _ = two_view_data(samples=1, T=20, warp={0: 0.5, 1: 2.0})
+    small = dict(hidden=(16,), feature_dim=4, decoder_hidden=(16,), epochs=30, batch_size=64,
+                 lr=3e-3)
+    stopped = fit_embedding_logged("ifs", data, config=EmbeddingConfig(
+        ifs=IFSConfig(**small, em_rounds=3, dtw_min_gain=0.99)), seed=1)
+    plain = fit_embedding_logged("ifs", data, config=EmbeddingConfig(ifs=IFSConfig(**small)),
+                                 seed=1)
+    assert {log.round for log in stopped.logs} == {0} and stopped.info["mean_step_offset"] == 0
+    assert same_pairs(stopped.pairing, time_pairing(data)) and stopped.pairing.version == 0
+    x = data.source_states()[:7]
+    np.testing.assert_array_equal(stopped.embedding.f(x), plain.embedding.f(x))
+    moved = fit_embedding_logged("ifs", data, config=EmbeddingConfig(
+        ifs=IFSConfig(**small, em_rounds=2)), seed=1)
+    assert moved.pairing.version == 2 and {log.round for log in moved.logs} == {0, 1, 2}

@@ -34,6 +34,7 @@ def test_every_method_runs_a_short_transfer(method, cache, tmp_path):
     if method not in ("none", "shaped"):
         quality = data["extra"]["embedding_quality"]
         assert quality["ee_std"] > 0 and all(v == v for v in quality.values())  # no NaN
+        assert data["extra"]["pairing"] == {"version": 0, "mean_step_offset": 0.0}  # time pairs
 
 
 def test_skills_are_cached_and_dtw_repairs(cache, tmp_path):

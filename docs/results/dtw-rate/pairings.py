@@ -40,7 +40,7 @@ from common.embedding import factory, ifs  # noqa: E402
 from common.embedding.data import ProxyData  # noqa: E402
 from common.embedding.embedding import FitResult  # noqa: E402
 from common.embedding.normalize import Normalizer  # noqa: E402
-from common.embedding.pairing import Pairing, dtw_repair, time_pairing  # noqa: E402
+from common.embedding.pairing import Pairing, dtw_repair, mean_step_offset, time_pairing  # noqa: E402
 from common.experiment import EXPERIMENTS, RunConfig  # noqa: E402
 from common.pipeline import learn_embedding, proxy_data, proxy_skills  # noqa: E402
 
@@ -91,7 +91,7 @@ def short_first_round(first_epochs: int):
             pairing = dtw_repair(data, pairing, emb.f, emb.g, cfg.dtw_band)
             logs += ifs._train_round(nets, data, pairing, norms, cfg, cfg.epochs, gen, r)
         return FitResult(ifs._embedding(nets, *norms, pairing.version), pairing, tuple(logs),
-                         {"mean_step_offset": ifs._mean_offset(pairing)})
+                         {"mean_step_offset": mean_step_offset(pairing)})
     return fit
 
 

@@ -32,7 +32,7 @@ from common.embedding import factory, ifs  # noqa: E402
 from common.embedding.data import ProxyData  # noqa: E402
 from common.embedding.embedding import FitResult  # noqa: E402
 from common.embedding.normalize import Normalizer  # noqa: E402
-from common.embedding.pairing import Pairing, dtw_repair  # noqa: E402
+from common.embedding.pairing import Pairing, dtw_repair, mean_step_offset  # noqa: E402
 from common.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
 from common.scripts import run_script  # noqa: E402
 
@@ -50,7 +50,7 @@ def fit_ifs_refit(data: ProxyData, pairing: Pairing, cfg: ifs.IFSConfig, seed: i
         logs += ifs._train_round(nets, data, pairing, norms, cfg, cfg.epochs, gen, r)
         emb = ifs._embedding(nets, *norms, pairing.version)
     info = {"final_loss": logs[-1].loss if logs else float("nan"),
-            "mean_step_offset": ifs._mean_offset(pairing)}
+            "mean_step_offset": mean_step_offset(pairing)}
     return FitResult(emb, pairing, tuple(logs), info)
 
 

@@ -8,7 +8,8 @@ success over all iterations) with its 95% bootstrap interval over seeds, and, pa
 against the baseline, the differences of AUC and of success at the first iteration asked for.
 Only the seeds every file holds are used. ``--runs ROOT ...`` adds a row per folder
 ``ROOT/NAME/`` of runs (``NAME/seed<k>/results.json``, as ``run_local.py --inproc --out`` writes);
-``LABEL=ROOT`` names those rows ``LABEL NAME`` (to tell two roots' ``time`` apart).
+``LABEL=ROOT`` names those rows ``LABEL NAME`` (to tell two roots' ``time`` apart); a name
+that two roots share is one row of both roots' seeds (a sweep's seeds 0–4 and 5–14).
 """
 
 from __future__ import annotations
@@ -76,7 +77,8 @@ def main() -> None:
     for spec in a.runs:
         label, _, root = spec.rpartition("=")
         prefix = f"{label} " if label else ""
-        curves.update({prefix + name: c for name, c in load_runs(Path(root)).items()})
+        for name, c in load_runs(Path(root)).items():
+            curves.setdefault(prefix + name, {}).update(c)   # one name in two roots: seeds merged
     print(table(curves, a.baseline, a.at))
 
 
