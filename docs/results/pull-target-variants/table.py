@@ -9,7 +9,8 @@ against the baseline, the differences of AUC and of success at the first iterati
 Only the seeds every file holds are used. ``--runs ROOT ...`` adds a row per folder
 ``ROOT/NAME/`` of runs (``NAME/seed<k>/results.json``, as ``run_local.py --inproc --out`` writes);
 ``LABEL=ROOT`` names those rows ``LABEL NAME`` (to tell two roots' ``time`` apart); a name
-that two roots share is one row of both roots' seeds (a sweep's seeds 0–4 and 5–14).
+that two roots share is one row of both roots' seeds (a sweep's seeds 0–4 and 5–14). Only the
+seeds every row holds are used, so ``--rows NAME ...`` keeps the rows asked for.
 """
 
 from __future__ import annotations
@@ -72,6 +73,8 @@ def main() -> None:
     p.add_argument("--runs", nargs="+", default=[],
                    help="roots (ROOT or LABEL=ROOT) whose NAME/seed<k>/results.json runs add a "
                         "row NAME (or LABEL NAME) each")
+    p.add_argument("--rows", nargs="+", default=None,
+                   help="only these rows (names as printed), the baseline among them")
     a = p.parse_args()
     curves = load(a.folder)
     for spec in a.runs:
@@ -79,6 +82,8 @@ def main() -> None:
         prefix = f"{label} " if label else ""
         for name, c in load_runs(Path(root)).items():
             curves.setdefault(prefix + name, {}).update(c)   # one name in two roots: seeds merged
+    if a.rows:
+        curves = {name: curves[name] for name in a.rows}
     print(table(curves, a.baseline, a.at))
 
 
