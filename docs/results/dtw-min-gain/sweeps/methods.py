@@ -1,0 +1,82 @@
+"""Every method's DTW row against its time row, with and without the minimum gain::
+
+    python docs/results/dtw-min-gain/sweeps/methods.py --experiment button \\
+        --sweep docs/results/button/runs --gain docs/results/dtw-min-gain/sweeps/button/runs
+
+``--sweep`` holds a committed sweep's runs (``<method>-time``, ``<method>-dtw``: the paper's EM,
+gain 0), ``--gain`` the DTW runs made with ``--dtw-min-gain 0.1`` on the same seeds and skills
+(either may be given more than once: a sweep's seeds 0–4 and 5–14). Per method: AUC (mean
+success over all target iterations) of each row with its 95% bootstrap interval over seeds, each
+DTW row's AUC minus time pairing's paired by seed, and how many of the gain's runs kept the time
+pairs (their pairing's version is 0: no DTW round changed a pair).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "pull-target-variants"))
+
+from table import load_runs  # noqa: E402
+
+from common.evaluation.stats import bootstrap_ci  # noqa: E402
+
+METHODS = ("ifs", "random", "cca", "kcca-linear", "kcca-quad", "kcca-rbf", "uma", "direct")
+
+
+def merged(roots: list[Path]) -> dict[str, dict[int, list[float]]]:
+    """The success curves by seed of every row in ``roots``, a name's seeds merged."""
+    out: dict[str, dict[int, list[float]]] = {}
+    for root in roots:
+        for name, curves in load_runs(root).items():
+            out.setdefault(name, {}).update(curves)
+    return out
+
+
+def kept_time_pairs(roots: list[Path], name: str, seeds: list[int]) -> int:
+    """How many of the runs ``name``/seed<k> ended on the time pairs (pairing version 0)."""
+    kept = 0
+    for seed in seeds:
+        path = next(r / name / f"seed{seed}" / "results.json" for r in roots
+                    if (r / name / f"seed{seed}" / "results.json").exists())
+        kept += json.loads(path.read_text())["extra"]["pairing"]["version"] == 0
+    return kept
+
+
+def _ci(x: np.ndarray, signed: bool = False) -> str:
+    mean, lo, hi = bootstrap_ci(x)
+    f = "{:+.2f}" if signed else "{:.2f}"
+    return f"{f.format(mean)} [{f.format(lo)}, {f.format(hi)}]"
+
+
+def row(method: str, sweep: dict, gain: dict, gain_roots: list[Path]) -> str:
+    """One method's cells: time, the paper's EM, the gain's DTW (AUCs and paired differences)."""
+    curves = (sweep[f"{method}-time"], sweep[f"{method}-dtw"], gain[f"{method}-dtw"])
+    seeds = sorted(set.intersection(*(set(c) for c in curves)))
+    time, em, gained = (np.array([c[s] for s in seeds]).mean(axis=1) for c in curves)
+    kept = kept_time_pairs(gain_roots, f"{method}-dtw", seeds)
+    return (f"| {method} | {len(seeds)} | {_ci(time)} | {_ci(em)} | {_ci(em - time, True)} | "
+            f"{_ci(gained)} | {_ci(gained - time, True)} | {kept} of {len(seeds)} |")
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--experiment", required=True, help="only names the table")
+    p.add_argument("--sweep", type=Path, action="append", required=True)
+    p.add_argument("--gain", type=Path, action="append", required=True)
+    p.add_argument("--methods", nargs="+", default=list(METHODS))
+    a = p.parse_args()
+    sweep, gain = merged(a.sweep), merged(a.gain)
+    print(f"**{a.experiment}**\n\n| method | seeds | time AUC | DTW (gain 0) AUC | minus time | "
+          "DTW, gain 0.1 AUC | minus time | gain's runs on the time pairs |\n" + "|---" * 8 + "|")
+    for method in a.methods:
+        print(row(method, sweep, gain, a.gain))
+
+
+if __name__ == "__main__":
+    main()
