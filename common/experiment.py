@@ -12,6 +12,8 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 from common.embedding import METHODS as EMBEDDING_METHODS
+from common.embedding.normalize import check_velocity_weight
+from common.embedding.pairing import check_min_gain
 from common.envs import Env, make_env
 from common.trajopt.algorithm import ILQGConfig
 from common.trajopt.experiment import config_for
@@ -98,7 +100,9 @@ class RunConfig:
             near the diagonal (none: unconstrained).
         dtw_min_gain: a trajectory pair keeps its alignment unless DTW's re-pairing lowers its
             summed feature distance by more than this fraction, in [0, 1), and a re-pairing
-            that changes nothing ends the DTW rounds (0: DTW's always, every round run).
+            that changes nothing ends the DTW rounds (0: the paper's EM, DTW's always, every
+            round run; 0.1, chosen on tuning seeds, keeps DTW level with time pairing on the
+            experiments' demos, docs/results/dtw-min-gain).
         embedding_epochs: training epochs of the learned embedding (ifs, direct).
         embedding_members: fits of the method (seeds seed + 1000·k) whose mean transfer cost
             guides the target, an ensemble (default: the experiment's).
@@ -124,7 +128,7 @@ class RunConfig:
     transfer_scale: str = "unit"
     dtw_rounds: int = 3
     dtw_band: int | None = None
-    dtw_min_gain: float = 0.0
+    dtw_min_gain: float = 0.1
     embedding_epochs: int = 200
     embedding_members: int | None = None
     velocity_weight: float | None = None
@@ -142,10 +146,9 @@ class RunConfig:
             raise ValueError(f"decay_from must be >= 0, got {self.decay_from}")
         if self.embedding_members is not None and self.embedding_members < 1:
             raise ValueError(f"embedding_members must be >= 1, got {self.embedding_members}")
-        if not 0.0 <= self.dtw_min_gain < 1.0:
-            raise ValueError(f"dtw_min_gain must be in [0, 1), got {self.dtw_min_gain}")
-        if self.velocity_weight is not None and not 0.0 < self.velocity_weight <= 1.0:
-            raise ValueError(f"velocity_weight must be in (0, 1], got {self.velocity_weight}")
+        check_min_gain(self.dtw_min_gain)
+        if self.velocity_weight is not None:
+            check_velocity_weight(self.velocity_weight)
 
     @property
     def spec(self) -> ExperimentSpec:

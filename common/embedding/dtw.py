@@ -78,6 +78,13 @@ def path_cost(cost: np.ndarray, path: np.ndarray) -> float:
     return float(np.asarray(cost)[path[:, 0], path[:, 1]].sum())
 
 
+def path_gain(cost: np.ndarray, path: np.ndarray, current: np.ndarray) -> float:
+    """1 − cost(path) / cost(current): the share of the current alignment's summed cost that
+    ``path`` saves (0 when the current costs nothing). ``--dtw-min-gain`` compares it."""
+    before = path_cost(cost, current)
+    return 0.0 if before == 0.0 else 1.0 - path_cost(cost, path) / before
+
+
 def pairwise_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Euclidean distances between the rows of a [n, k] and b [m, k]."""
     sq = (a * a).sum(1)[:, None] + (b * b).sum(1)[None, :] - 2.0 * a @ b.T

@@ -10,6 +10,12 @@ import torch
 DEFAULT_STD_FLOOR = 1e-3
 
 
+def check_velocity_weight(value: float) -> None:
+    """The velocities' weight W scales their spread down, so 0 < W ≤ 1 (1: plain)."""
+    if not 0.0 < value <= 1.0:
+        raise ValueError(f"velocity_weight must be in (0, 1], got {value}")
+
+
 @dataclass(frozen=True, eq=False)
 class Normalizer:
     """z = (x − mean) / std per dimension; `std` is floored so constant dimensions stay finite."""
@@ -28,8 +34,7 @@ class Normalizer:
         W times as loud in a network's first layer, weighing W² in a reconstruction loss.
         W = 1 is the plain per-dimension normalisation.
         """
-        if not 0.0 < velocity_weight <= 1.0:
-            raise ValueError(f"velocity_weight must be in (0, 1], got {velocity_weight}")
+        check_velocity_weight(velocity_weight)
         x = np.asarray(states, dtype=np.float64)
         if velocity_weight != 1.0 and x.shape[-1] % 2:
             raise ValueError(f"an agent state has positions and velocities in equal halves; "

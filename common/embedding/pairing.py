@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from common.embedding.data import ALL_TASKS, ProxyData, TrajKey, resolve_tasks
-from common.embedding.dtw import dtw, feature_costs, path_cost
+from common.embedding.dtw import dtw, feature_costs, path_gain
 
 PairKey = tuple[TrajKey, TrajKey]
 FeatureFn = Callable[[np.ndarray], np.ndarray]
@@ -72,6 +72,12 @@ def paired_states(data: ProxyData, pairing: Pairing) -> tuple[np.ndarray, np.nda
     return np.concatenate(xs, axis=0), np.concatenate(xt, axis=0)
 
 
+def check_min_gain(value: float, name: str = "dtw_min_gain") -> None:
+    """A DTW re-pairing's minimum gain is a fraction in [0, 1) (1 would refuse every one)."""
+    if not 0.0 <= value < 1.0:
+        raise ValueError(f"{name} must be in [0, 1), got {value}")
+
+
 def dtw_repair(data: ProxyData, pairing: Pairing, f: FeatureFn, g: FeatureFn,
                band: int | None = None, min_gain: float = 0.0) -> Pairing:
     """Re-estimate each trajectory pair's alignment by DTW in the feature space (paper §3.2.2),
@@ -82,13 +88,12 @@ def dtw_repair(data: ProxyData, pairing: Pairing, f: FeatureFn, g: FeatureFn,
     summed feature distance of its pairs by more than that fraction: a prior that the current
     (at first the time) pairing is right, which only a clear gain overturns.
     """
-    if not 0.0 <= min_gain < 1.0:
-        raise ValueError(f"min_gain must be in [0, 1), got {min_gain}")
+    check_min_gain(min_gain, "min_gain")
     pairs = {}
     for key, current in pairing.pairs.items():
         cost = feature_costs(f(data.source[key[0]]), g(data.target[key[1]]))
         path = dtw(cost, band)
-        keep = min_gain > 0 and path_cost(cost, path) > (1 - min_gain) * path_cost(cost, current)
+        keep = min_gain > 0 and path_gain(cost, path, current) <= min_gain
         pairs[key] = current if keep else path
     return Pairing(pairs, version=pairing.version + 1)
 

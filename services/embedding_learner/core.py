@@ -50,7 +50,8 @@ def expected_count(cfg: RunConfig, robot: str) -> int:
 def fit_tag(cfg: RunConfig) -> str:
     """Names the fits of one learner configuration (another method fits and stores apart)."""
     band = "" if cfg.dtw_band is None else f"-b{cfg.dtw_band}"
-    band += "" if cfg.dtw_min_gain == 0 else f"-g{cfg.dtw_min_gain:g}"
+    if cfg.alignment == "dtw" and cfg.dtw_min_gain != 0:  # time pairing never re-pairs
+        band += f"-g{cfg.dtw_min_gain:g}"
     members = "" if cfg.members == 1 else f"-k{cfg.members}"
     velocities = "" if cfg.velocities == 1 else f"-v{cfg.velocities:g}"
     return (f"{cfg.method}-{cfg.alignment}-e{cfg.embedding_epochs}-r{cfg.dtw_rounds}{band}"

@@ -3,7 +3,14 @@
 import numpy as np
 import pytest
 
-from common.embedding.dtw import accumulated_cost, band_limits, dtw, dtw_pairing, path_cost
+from common.embedding.dtw import (
+    accumulated_cost,
+    band_limits,
+    dtw,
+    dtw_pairing,
+    path_cost,
+    path_gain,
+)
 
 
 def all_paths(n: int, m: int):
@@ -79,3 +86,11 @@ def test_a_band_too_narrow_for_the_lengths_is_refused():
 def test_dtw_rejects_empty():
     with pytest.raises(ValueError):
         dtw(np.zeros((0, 3)))
+
+
+def test_path_gain_is_the_share_of_the_current_cost_a_path_saves():
+    cost = np.array([[1.0, 3.0], [2.0, 1.0]])
+    diagonal, detour = np.array([[0, 0], [1, 1]]), np.array([[0, 0], [1, 0], [1, 1]])
+    assert path_gain(cost, diagonal, detour) == pytest.approx(1 - 2.0 / 4.0)
+    assert path_gain(cost, detour, diagonal) == pytest.approx(1 - 4.0 / 2.0)
+    assert path_gain(np.zeros((2, 2)), diagonal, detour) == 0.0

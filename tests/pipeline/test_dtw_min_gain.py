@@ -14,15 +14,22 @@ from services.embedding_learner.core import fit_tag
 def test_the_option_reaches_the_embedding_and_is_recorded():
     p = argparse.ArgumentParser()
     add_run_args(p)
-    plain = run_config_from_args(p.parse_args(["--alignment", "dtw"]))
-    gained = run_config_from_args(p.parse_args(["--alignment", "dtw", "--dtw-min-gain", "0.1"]))
-    assert plain.dtw_min_gain == 0.0 and gained.dtw_min_gain == 0.1
-    assert embedding_config(gained).ifs.dtw_min_gain == 0.1
-    assert config_record(gained)["dtw_min_gain"] == 0.1
-    assert config_record(gained) != config_record(plain)
-    assert fit_tag(gained) != fit_tag(plain) and "-g" not in fit_tag(plain)
+    default = run_config_from_args(p.parse_args(["--alignment", "dtw"]))
+    paper = run_config_from_args(p.parse_args(["--alignment", "dtw", "--dtw-min-gain", "0"]))
+    assert default.dtw_min_gain == 0.1 and paper.dtw_min_gain == 0.0
+    assert embedding_config(default).ifs.dtw_min_gain == 0.1
+    assert embedding_config(paper).ifs.dtw_min_gain == 0.0
+    assert config_record(default)["dtw_min_gain"] == 0.1
+    assert config_record(default) != config_record(paper)
+    assert fit_tag(default) != fit_tag(paper) and "-g" not in fit_tag(paper)
     sweep = sweep_from_args(parse_args(["--experiment", "button", "--dtw-min-gain", "0.2"]))
     assert sweep.base.dtw_min_gain == 0.2
+
+
+def test_time_pairing_fits_are_named_without_the_gain():
+    # time pairing never re-pairs, so its fits are the same whatever the gain
+    assert fit_tag(RunConfig(dtw_min_gain=0.1)) == fit_tag(RunConfig(dtw_min_gain=0.0))
+    assert "-g0.1" in fit_tag(RunConfig(alignment="dtw"))
 
 
 @pytest.mark.parametrize("bad", [-0.1, 1.0])

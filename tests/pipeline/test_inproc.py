@@ -38,7 +38,9 @@ def test_every_method_runs_a_short_transfer(method, cache, tmp_path):
 
 
 def test_skills_are_cached_and_dtw_repairs(cache, tmp_path):
-    cfg = RunConfig(method="ifs", alignment="dtw", out=tmp_path, cache=cache, **TINY)
+    # the paper's EM (gain 0): the re-pairing is taken, whatever it gains
+    cfg = RunConfig(method="ifs", alignment="dtw", dtw_min_gain=0.0, out=tmp_path, cache=cache,
+                    **TINY)
     first = proxy_skills(cfg, "arm3")
     entries = sorted(p.name for p in cache.iterdir())
     again = proxy_skills(cfg, "arm3")

@@ -27,7 +27,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "dtw-rate"))
 from run import demo_gammas, retimed_data  # noqa: E402
 
-from common.embedding.dtw import dtw, feature_costs, path_cost  # noqa: E402
+from common.embedding.dtw import dtw, feature_costs, path_gain  # noqa: E402
 from common.experiment import EXPERIMENTS, RunConfig  # noqa: E402
 from common.pipeline import learn_embedding, proxy_data, proxy_skills  # noqa: E402
 
@@ -41,8 +41,7 @@ def gains(cfg: RunConfig, data) -> dict[str, np.ndarray]:
     out: dict[str, list[float]] = {}
     for (ks, kt), pairs in fit.pairing.pairs.items():
         cost = feature_costs(fit.embedding.f(data.source[ks]), fit.embedding.g(data.target[kt]))
-        gain = 1.0 - path_cost(cost, dtw(cost)) / path_cost(cost, pairs)
-        out.setdefault(ks.task, []).append(gain)
+        out.setdefault(ks.task, []).append(path_gain(cost, dtw(cost), pairs))
     return {task: np.array(v) for task, v in out.items()}
 
 
