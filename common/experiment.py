@@ -101,8 +101,7 @@ class RunConfig:
         dtw_min_gain: a trajectory pair keeps its alignment unless DTW's re-pairing lowers its
             summed feature distance by more than this fraction, in [0, 1), and a re-pairing
             that changes nothing ends the DTW rounds (0: the paper's EM, DTW's always, every
-            round run; 0.1, chosen on tuning seeds, keeps DTW level with time pairing on the
-            experiments' demos, docs/results/dtw-min-gain).
+            round run; 0.1 was chosen on tuning seeds: docs/results/dtw-min-gain).
         embedding_epochs: training epochs of the learned embedding (ifs, direct).
         embedding_members: fits of the method (seeds seed + 1000·k) whose mean transfer cost
             guides the target, an ensemble (default: the experiment's).
