@@ -8,7 +8,9 @@ gain 0), ``--gain`` the DTW runs made with ``--dtw-min-gain 0.1`` on the same se
 (either may be given more than once: a sweep's seeds 0–4 and 5–14). Per method: AUC (mean
 success over all target iterations) of each row with its 95% bootstrap interval over seeds, each
 DTW row's AUC minus time pairing's paired by seed, and how many of the gain's runs kept the time
-pairs (their pairing's version is 0: no DTW round changed a pair).
+pairs (their pairing's version is 0: no DTW round changed a pair). ``--quality METHOD`` prints
+instead, per seed, that method's re-pairings taken, its DTW run's AUC minus its time run's, and
+both runs' embedding checks (alignment ratio, hand-position error through g).
 """
 
 from __future__ import annotations
@@ -48,6 +50,27 @@ def kept_time_pairs(roots: list[Path], name: str, seeds: list[int]) -> int:
     return kept
 
 
+def _run(roots: list[Path], name: str, seed: int) -> dict:
+    return json.loads(next(p for r in roots if (p := r / name / f"seed{seed}" / "results.json")
+                           .exists()).read_text())
+
+
+def quality(method: str, sweep_roots: list[Path], gain_roots: list[Path]) -> str:
+    """Per seed: the gain run's re-pairings, its AUC minus time's, both runs' embedding checks."""
+    keys = ("alignment_ratio", "ee_rmse_target_through_g")
+    lines = ["| seed | re-pairings | AUC minus time | time: " + ", ".join(keys)
+             + " | DTW, gain 0.1: the same |", "|---" * 5 + "|"]
+    seeds = sorted(merged(gain_roots)[f"{method}-dtw"])
+    for seed in seeds:
+        t, g = _run(sweep_roots, f"{method}-time", seed), _run(gain_roots, f"{method}-dtw", seed)
+        checks = [", ".join(f"{r['extra']['embedding_quality'][k]:.4f}" for k in keys)
+                  for r in (t, g)]
+        diff = np.mean(g["success_rate"]) - np.mean(t["success_rate"])
+        lines.append(f"| {seed} | {g['extra']['pairing']['version']} | {diff:+.2f} | "
+                     f"{checks[0]} | {checks[1]} |")
+    return "\n".join(lines)
+
+
 def _ci(x: np.ndarray, signed: bool = False) -> str:
     mean, lo, hi = bootstrap_ci(x)
     f = "{:+.2f}" if signed else "{:.2f}"
@@ -70,7 +93,11 @@ def main() -> None:
     p.add_argument("--sweep", type=Path, action="append", required=True)
     p.add_argument("--gain", type=Path, action="append", required=True)
     p.add_argument("--methods", nargs="+", default=list(METHODS))
+    p.add_argument("--quality", metavar="METHOD", help="per-seed checks of one method instead")
     a = p.parse_args()
+    if a.quality:
+        print(quality(a.quality, a.sweep, a.gain))
+        return
     sweep, gain = merged(a.sweep), merged(a.gain)
     print(f"**{a.experiment}**\n\n| method | seeds | time AUC | DTW (gain 0) AUC | minus time | "
           "DTW, gain 0.1 AUC | minus time | gain's runs on the time pairs |\n" + "|---" * 8 + "|")
