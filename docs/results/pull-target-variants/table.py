@@ -41,7 +41,8 @@ def load_runs(root: Path) -> dict[str, dict[int, list[float]]]:
             for name, runs in load_settings([root]).items()}
 
 
-def _ci(x: np.ndarray, signed: bool = False) -> str:
+def ci_cell(x: np.ndarray, signed: bool = False) -> str:
+    """A mean with its 95% bootstrap interval over seeds, as a table cell."""
     mean, lo, hi = bootstrap_ci(x)
     f = "{:+.2f}" if signed else "{:.2f}"
     return f"{f.format(mean)} [{f.format(lo)}, {f.format(hi)}]"
@@ -58,9 +59,9 @@ def table(curves: dict[str, dict[int, list[float]]], baseline: str, at: list[int
     for name, s in sorted(arrays.items(), key=lambda kv: kv[0] != baseline):
         paired = name != baseline
         cells = [f"`{name}`", str(len(seeds)), *(f"{s[:, i - 1].mean():.2f}" for i in at),
-                 _ci(s.mean(axis=1)),
-                 _ci(s.mean(axis=1) - base.mean(axis=1), True) if paired else "—",
-                 _ci(s[:, at[0] - 1] - base[:, at[0] - 1], True) if paired else "—"]
+                 ci_cell(s.mean(axis=1)),
+                 ci_cell(s.mean(axis=1) - base.mean(axis=1), True) if paired else "—",
+                 ci_cell(s[:, at[0] - 1] - base[:, at[0] - 1], True) if paired else "—"]
         rows.append("| " + " | ".join(cells) + " |")
     return "\n".join(rows)
 

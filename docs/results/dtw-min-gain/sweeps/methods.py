@@ -24,9 +24,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "pull-target-variants"))
 
-from table import load_runs  # noqa: E402
-
-from common.evaluation.stats import bootstrap_ci  # noqa: E402
+from table import ci_cell, load_runs  # noqa: E402
 
 METHODS = ("ifs", "random", "cca", "kcca-linear", "kcca-quad", "kcca-rbf", "uma", "direct")
 
@@ -38,16 +36,6 @@ def merged(roots: list[Path]) -> dict[str, dict[int, list[float]]]:
         for name, curves in load_runs(root).items():
             out.setdefault(name, {}).update(curves)
     return out
-
-
-def kept_time_pairs(roots: list[Path], name: str, seeds: list[int]) -> int:
-    """How many of the runs ``name``/seed<k> ended on the time pairs (pairing version 0)."""
-    kept = 0
-    for seed in seeds:
-        path = next(r / name / f"seed{seed}" / "results.json" for r in roots
-                    if (r / name / f"seed{seed}" / "results.json").exists())
-        kept += json.loads(path.read_text())["extra"]["pairing"]["version"] == 0
-    return kept
 
 
 def _run(roots: list[Path], name: str, seed: int) -> dict:
@@ -71,10 +59,9 @@ def quality(method: str, sweep_roots: list[Path], gain_roots: list[Path]) -> str
     return "\n".join(lines)
 
 
-def _ci(x: np.ndarray, signed: bool = False) -> str:
-    mean, lo, hi = bootstrap_ci(x)
-    f = "{:+.2f}" if signed else "{:.2f}"
-    return f"{f.format(mean)} [{f.format(lo)}, {f.format(hi)}]"
+def kept_time_pairs(roots: list[Path], name: str, seeds: list[int]) -> int:
+    """How many of the runs ``name``/seed<k> ended on the time pairs (pairing version 0)."""
+    return sum(_run(roots, name, seed)["extra"]["pairing"]["version"] == 0 for seed in seeds)
 
 
 def row(method: str, sweep: dict, gain: dict, gain_roots: list[Path]) -> str:
@@ -83,8 +70,9 @@ def row(method: str, sweep: dict, gain: dict, gain_roots: list[Path]) -> str:
     seeds = sorted(set.intersection(*(set(c) for c in curves)))
     time, em, gained = (np.array([c[s] for s in seeds]).mean(axis=1) for c in curves)
     kept = kept_time_pairs(gain_roots, f"{method}-dtw", seeds)
-    return (f"| {method} | {len(seeds)} | {_ci(time)} | {_ci(em)} | {_ci(em - time, True)} | "
-            f"{_ci(gained)} | {_ci(gained - time, True)} | {kept} of {len(seeds)} |")
+    cells = [method, str(len(seeds)), ci_cell(time), ci_cell(em), ci_cell(em - time, True),
+             ci_cell(gained), ci_cell(gained - time, True), f"{kept} of {len(seeds)}"]
+    return "| " + " | ".join(cells) + " |"
 
 
 def main() -> None:
