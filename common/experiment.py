@@ -95,13 +95,15 @@ class RunConfig:
         transfer_scale: unit divides the transfer cost by the spread of the source's feature
             targets (their total variance over steps and conditions), so that alpha means the
             same for every method whatever the scale of its feature space; raw uses alpha as is.
-        dtw_rounds: DTW re-pairing rounds when alignment is dtw.
+        dtw_rounds: DTW re-pairing rounds when alignment is dtw, each followed by a refit of
+            the method from scratch on the new pairs (every method alike:
+            common.embedding.fit_embedding_em).
         dtw_band: half-width in steps of the Sakoe-Chiba band that keeps the DTW re-pairing
             near the diagonal (none: unconstrained).
         dtw_min_gain: a trajectory pair keeps its alignment unless DTW's re-pairing lowers its
             summed feature distance by more than this fraction, in [0, 1), and a re-pairing
-            that changes nothing ends the DTW rounds (0: the paper's EM, DTW's always, every
-            round run; 0.1 was chosen on tuning seeds: docs/results/dtw-min-gain).
+            that changes nothing ends the DTW rounds (0: DTW's always; 0.1 was chosen on
+            tuning seeds: docs/results/dtw-min-gain).
         embedding_epochs: training epochs of the learned embedding (ifs, direct).
         embedding_members: fits of the method (seeds seed + 1000·k) whose mean transfer cost
             guides the target, an ensemble (default: the experiment's).

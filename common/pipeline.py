@@ -23,14 +23,11 @@ from common.embedding import (
     EmbeddingConfig,
     FitResult,
     IFSConfig,
-    Pairing,
     ProxyData,
     TrajKey,
-    dtw_repair,
-    fit_embedding_logged,
+    fit_embedding_em,
     mean_source_features,
     mean_step_offset,
-    same_pairs,
     time_pairing,
     transfer_cost,
 )
@@ -101,37 +98,30 @@ def proxy_data(cfg: RunConfig, source: Mapping[str, Skill], target: Mapping[str,
 
 
 def embedding_config(cfg: RunConfig) -> EmbeddingConfig:
-    """Method settings of this run: epochs from the options, DTW rounds for ifs, the number
-    of ensemble members, the velocities' weight in the input."""
-    rounds = cfg.dtw_rounds if cfg.alignment == "dtw" else 0
-    return EmbeddingConfig(ifs=IFSConfig(epochs=cfg.embedding_epochs, em_rounds=rounds,
-                                         dtw_band=cfg.dtw_band, dtw_min_gain=cfg.dtw_min_gain),
+    """Method settings of this run: epochs from the options, the number of ensemble members,
+    the velocities' weight in the input. DTW's rounds are :func:`learn_embedding`'s, for every
+    method alike, so each fit trains on the pairs it is given."""
+    return EmbeddingConfig(ifs=IFSConfig(epochs=cfg.embedding_epochs),
                            direct=replace(DirectConfig(), epochs=cfg.embedding_epochs),
                            members=cfg.members, velocity_weight=cfg.velocities)
 
 
 def learn_embedding(cfg: RunConfig, data: ProxyData, say: Say = _quiet) -> FitResult:
-    """Fit the run's method on the proxy data with its alignment.
-
-    ``ifs`` alternates training and DTW re-pairing itself (continuing from its weights); the
-    other methods are refitted from scratch after each re-pairing in their own feature space.
-    """
+    """Fit the run's method on the proxy data's time pairs and, with DTW alignment, go on with
+    the EM that every method shares (:func:`~common.embedding.fit_embedding_em`: re-pair in the
+    whole embedding's feature space, refit from scratch; docs/results/dtw-refit compares it with
+    ifs's own EM on pull's tuning seeds)."""
     method = "none" if cfg.method == "shaped" else cfg.method
-    config = embedding_config(cfg)
-    pairing: Pairing = time_pairing(data, cfg.proxy_tasks)
-    fit = fit_embedding_logged(method, data, pairing, config, cfg.seed)
-    if cfg.alignment == "dtw" and method not in ("ifs", "none"):
-        for _ in range(cfg.dtw_rounds):
-            pairing = dtw_repair(data, fit.pairing, fit.embedding.f, fit.embedding.g,
-                                 cfg.dtw_band, cfg.dtw_min_gain)
-            if same_pairs(pairing, fit.pairing):
-                break  # refitting on the same pairs would give the same fit
-            fit = fit_embedding_logged(method, data, pairing, config, cfg.seed)
+    rounds = cfg.dtw_rounds if cfg.alignment == "dtw" and method != "none" else 0
+    fit = fit_embedding_em(method, data, time_pairing(data, cfg.proxy_tasks),
+                           embedding_config(cfg), cfg.seed, rounds, cfg.dtw_band,
+                           cfg.dtw_min_gain)
     members = f", {cfg.members} members" if cfg.members > 1 and method != "none" else ""
-    rounds = (f", {fit.pairing.version} DTW round{'s' * (fit.pairing.version != 1)} run, mean "
-              f"step offset {mean_step_offset(fit.pairing):.2f}" if cfg.alignment == "dtw" else "")
+    taken = fit.pairing.version
+    repairs = (f", {taken} re-pairing{'s' * (taken != 1)} taken, mean step offset "
+               f"{mean_step_offset(fit.pairing):.2f}" if cfg.alignment == "dtw" else "")
     say(f"embedding {method} ({cfg.alignment}{members}) fitted on {fit.pairing.n_pairs} pairs"
-        f"{rounds}")
+        f"{repairs}")
     return fit
 
 

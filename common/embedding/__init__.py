@@ -30,6 +30,7 @@ from common.embedding.factory import (
     METHODS,
     EmbeddingConfig,
     fit_embedding,
+    fit_embedding_em,
     fit_embedding_logged,
 )
 from common.embedding.ifs import IFSConfig
@@ -57,6 +58,7 @@ __all__ = [
     "MappedEmbedding", "Normalizer", "Pairing", "ProbeResult", "ProxyData", "RandomConfig",
     "TrajKey", "UMAConfig", "alignment_report", "condition_feature_targets",
     "dtw", "dtw_pairing", "dtw_repair", "embedding_from_params", "feature_spread",
-    "fit_embedding", "fit_embedding_logged", "mean_source_features", "mean_step_offset",
+    "fit_embedding", "fit_embedding_em", "fit_embedding_logged", "mean_source_features",
+    "mean_step_offset",
     "paired_states", "ridge_probe", "same_pairs", "time_pairing", "transfer_cost",
 ]

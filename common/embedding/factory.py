@@ -18,7 +18,7 @@ from common.embedding.ifs import IFSConfig, fit_ifs
 from common.embedding.kcca import KCCAConfig, fit_kcca
 from common.embedding.maps import EnsembleMap
 from common.embedding.normalize import DEFAULT_STD_FLOOR, Normalizer
-from common.embedding.pairing import Pairing, time_pairing
+from common.embedding.pairing import Pairing, dtw_repair, same_pairs, time_pairing
 from common.embedding.uma import UMAConfig, fit_uma
 
 METHODS = ("ifs", "random", "cca", "kcca-linear", "kcca-quad", "kcca-rbf", "uma", "direct",
@@ -66,6 +66,27 @@ def fit_embedding_logged(method: str, data: ProxyData, pairing: Pairing | None =
         return _fit_one(method, data, pairing, cfg, seed, norms)
     return ensemble([_fit_one(method, data, pairing, cfg, seed + MEMBER_SEED_STRIDE * k, norms)
                      for k in range(cfg.members)])
+
+
+def fit_embedding_em(method: str, data: ProxyData, pairing: Pairing | None = None,
+                     config: EmbeddingConfig | None = None, seed: int = 0, rounds: int = 3,
+                     band: int | None = None, min_gain: float = 0.0) -> FitResult:
+    """Fit `method` on `pairing`, then alternate DTW re-pairing and refitting (paper §3.2.2),
+    the same EM for every method.
+
+    Each round re-pairs every trajectory pair by DTW in the whole embedding's feature space (an
+    ensemble's members side by side; `band`, `min_gain` as :func:`dtw_repair`'s) and fits the
+    method from scratch on the new pairs with the same seed, so the same initial weights: the
+    embedding handed on has trained on its final pairs exactly as long as a fit on the time
+    pairs. The rounds end after `rounds` or at a re-pairing that changes no pair.
+    """
+    fit = fit_embedding_logged(method, data, pairing, config, seed)
+    for _ in range(rounds):
+        repaired = dtw_repair(data, fit.pairing, fit.embedding.f, fit.embedding.g, band, min_gain)
+        if same_pairs(repaired, fit.pairing):
+            break  # refitting on the same pairs would give the same fit
+        fit = fit_embedding_logged(method, data, repaired, config, seed)
+    return fit
 
 
 def ensemble(fits: list[FitResult]) -> FitResult:

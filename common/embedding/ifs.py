@@ -38,7 +38,10 @@ class IFSConfig:
     feature_dim: size of the shared feature space.
     decoder_hidden: hidden layer sizes of Dec_S and Dec_T (features → hidden → state).
     epochs, batch_size, lr: Adam schedule of the first round.
-    em_rounds: DTW re-pairing rounds after the first training (0: keep the given pairing).
+    em_rounds: DTW re-pairing rounds after the first training, each going on training the
+        same networks (0: keep the given pairing). The product's DTW does not use it: it is
+        :func:`~common.embedding.factory.fit_embedding_em`, every method's EM, which refits
+        from scratch; this in-fit EM stays for the library and the committed experiments.
     em_epochs: epochs of each later round (None: same as `epochs`).
     dtw_band: Sakoe–Chiba half-width of the re-pairing DTW in steps (None: unconstrained).
     dtw_min_gain: a trajectory pair takes DTW's re-pairing only if it lowers the pair's summed

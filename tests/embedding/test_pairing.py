@@ -9,6 +9,7 @@ from common.embedding import (
     ProxyData,
     TrajKey,
     dtw_repair,
+    fit_embedding_em,
     fit_embedding_logged,
     paired_states,
     same_pairs,
@@ -134,3 +135,30 @@ def test_em_stops_when_a_repairing_changes_nothing():
     moved = fit_embedding_logged("ifs", data, config=EmbeddingConfig(
         ifs=IFSConfig(**small, em_rounds=2)), seed=1)
     assert moved.pairing.version == 2 and {log.round for log in moved.logs} == {0, 1, 2}
+
+
+def test_the_shared_em_refits_the_whole_ensemble_from_scratch_on_its_final_pairs():
+    """fit_embedding_em, every method's DTW: the pairing is found in the whole ensemble's
+    space, and the embedding handed on is a fresh fit (same seeds) on the final pairs; it
+    recovers a known warp; a gain no pair clears hands on the time pairing's fit."""
+    from .synthetic import two_view_data
+
+    T, warp = 40, {0: 0.6, 1: 1.6, 2: 0.7, 3: 1.5}
+    data, _, _ = two_view_data(samples=2, T=T, warp=warp)
+    start = time_pairing(data)
+    truth = {k: (lambda i, p=warp[k[0].condition]: (T - 1) * (i / (T - 1)) ** (1 / p))
+             for k in start.pairs}
+    cfg = EmbeddingConfig(members=2, ifs=IFSConfig(hidden=(32, 32), feature_dim=8,
+                                                   decoder_hidden=(32,), epochs=60,
+                                                   batch_size=64, lr=3e-3))
+    fit = fit_embedding_em("ifs", data, start, cfg, seed=0, rounds=1)
+    assert fit.pairing.version == 1 and fit.info["members"] == 2
+    assert alignment_error(fit.pairing, truth) < 0.6 * alignment_error(start, truth)
+    fresh = fit_embedding_logged("ifs", data, fit.pairing, cfg, seed=0)
+    plain = fit_embedding_logged("ifs", data, start, cfg, seed=0)
+    x = data.source_states()[:9]
+    np.testing.assert_array_equal(fit.embedding.f(x), fresh.embedding.f(x))
+    assert not np.allclose(fit.embedding.f(x), plain.embedding.f(x))
+    kept = fit_embedding_em("ifs", data, start, cfg, seed=0, rounds=3, min_gain=0.99)
+    assert kept.pairing.version == 0
+    np.testing.assert_array_equal(kept.embedding.f(x), plain.embedding.f(x))

@@ -1,4 +1,5 @@
-"""The DTW re-pairing's minimum gain: the option, its range, and where a run records it."""
+"""The DTW re-pairing's minimum gain: the option, its range, and where a run records it
+(its effect on the EM: tests/pipeline/test_inproc.py)."""
 
 import argparse
 
@@ -7,18 +8,15 @@ import pytest
 from common.evaluation.cli import parse_args, sweep_from_args
 from common.evaluation.execute import config_record
 from common.experiment import RunConfig, add_run_args, run_config_from_args
-from common.pipeline import embedding_config
 from services.embedding_learner.core import fit_tag
 
 
-def test_the_option_reaches_the_embedding_and_is_recorded():
+def test_the_option_is_parsed_and_recorded():
     p = argparse.ArgumentParser()
     add_run_args(p)
     default = run_config_from_args(p.parse_args(["--alignment", "dtw"]))
     paper = run_config_from_args(p.parse_args(["--alignment", "dtw", "--dtw-min-gain", "0"]))
     assert default.dtw_min_gain == 0.1 and paper.dtw_min_gain == 0.0
-    assert embedding_config(default).ifs.dtw_min_gain == 0.1
-    assert embedding_config(paper).ifs.dtw_min_gain == 0.0
     assert config_record(default)["dtw_min_gain"] == 0.1
     assert config_record(default) != config_record(paper)
     assert fit_tag(default) != fit_tag(paper) and "-g" not in fit_tag(paper)

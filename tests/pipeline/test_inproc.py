@@ -6,6 +6,7 @@ from dataclasses import replace
 
 import pytest
 
+from common.embedding import mean_step_offset
 from common.experiment import METHODS, RunConfig
 from common.inproc import run_inproc
 from common.pipeline import learn_embedding, proxy_data, proxy_skills
@@ -38,8 +39,9 @@ def test_every_method_runs_a_short_transfer(method, cache, tmp_path):
 
 
 def test_skills_are_cached_and_dtw_repairs(cache, tmp_path):
-    # the paper's EM (gain 0): the re-pairing is taken, whatever it gains
-    cfg = RunConfig(method="ifs", alignment="dtw", dtw_min_gain=0.0, out=tmp_path, cache=cache,
+    # gain 0: DTW's re-pairing is taken, whatever it gains (on these tiny demos ifs's DTW path
+    # is the diagonal, CCA's is not)
+    cfg = RunConfig(method="cca", alignment="dtw", dtw_min_gain=0.0, out=tmp_path, cache=cache,
                     **TINY)
     first = proxy_skills(cfg, "arm3")
     entries = sorted(p.name for p in cache.iterdir())
@@ -49,8 +51,10 @@ def test_skills_are_cached_and_dtw_repairs(cache, tmp_path):
     data = proxy_data(cfg, first, proxy_skills(cfg, "tendon3"))
     fit = learn_embedding(cfg, data)
     assert fit.pairing.version == 1          # one DTW re-pairing round after the time pairing
+    assert mean_step_offset(fit.pairing) > 0
     time_fit = learn_embedding(replace(cfg, alignment="time"), data)
     assert time_fit.pairing.version == 0
+    assert learn_embedding(replace(cfg, dtw_min_gain=0.99), data).pairing.version == 0
 
 
 def test_bad_options_name_the_choices():
