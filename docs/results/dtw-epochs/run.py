@@ -10,6 +10,11 @@ before) instead of ``--embedding-epochs``, which the product does: so the DTW pa
 longer trains (1 + rounds) times as long as the time pairing. It replaces
 ``common.pipeline.embedding_config`` in this process and changes nothing else; the product has
 no such option.
+
+Written against the product's DTW before ``a52e277`` (ifs's own in-fit EM, which this script
+patches or sets); since then the product's DTW is every method's EM
+(``common.embedding.fit_embedding_em``), so at later code this script does not make its
+committed runs: check out the commit its README names.
 """
 
 from __future__ import annotations

@@ -17,6 +17,11 @@ and 40 are paired with against their true partners (means over the trajectory pa
 ``--first-epochs N`` trains ifs's first round N epochs only, so that the first re-pairing
 happens in a space that has not yet fitted the time pairs closely (the product has no such
 option).
+
+Written against the product's DTW before ``a52e277`` (ifs's own in-fit EM, which this script
+patches or sets); since then the product's DTW is every method's EM
+(``common.embedding.fit_embedding_em``), so at later code this script does not make its
+committed runs: check out the commit its README names.
 """
 
 from __future__ import annotations

@@ -14,6 +14,11 @@ pairs (with ``--dtw-band 0`` it is the time pairing's run exactly). ``--kl-step`
 target's iLQG KL step (default: the experiment's). It replaces
 ``common.embedding.factory.fit_ifs`` and ``RunConfig.ilqg`` in this process and changes nothing
 else; the product has no such option.
+
+Written against the product's DTW before ``a52e277`` (ifs's own in-fit EM, which this script
+patches or sets); since then the product's DTW is every method's EM
+(``common.embedding.fit_embedding_em``), so at later code this script does not make its
+committed runs: check out the commit its README names.
 """
 
 from __future__ import annotations
