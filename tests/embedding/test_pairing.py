@@ -159,6 +159,8 @@ def test_the_shared_em_refits_the_whole_ensemble_from_scratch_on_its_final_pairs
     x = data.source_states()[:9]
     np.testing.assert_array_equal(fit.embedding.f(x), fresh.embedding.f(x))
     assert not np.allclose(fit.embedding.f(x), plain.embedding.f(x))
+    in_ensemble = dtw_repair(data, start, plain.embedding.f, plain.embedding.g)
+    assert same_pairs(fit.pairing, in_ensemble)    # re-paired in both members' features
     kept = fit_embedding_em("ifs", data, start, cfg, seed=0, rounds=3, min_gain=0.99)
     assert kept.pairing.version == 0
     np.testing.assert_array_equal(kept.embedding.f(x), plain.embedding.f(x))

@@ -15,11 +15,11 @@ def test_the_option_is_parsed_and_recorded():
     p = argparse.ArgumentParser()
     add_run_args(p)
     default = run_config_from_args(p.parse_args(["--alignment", "dtw"]))
-    paper = run_config_from_args(p.parse_args(["--alignment", "dtw", "--dtw-min-gain", "0"]))
-    assert default.dtw_min_gain == 0.1 and paper.dtw_min_gain == 0.0
+    always = run_config_from_args(p.parse_args(["--alignment", "dtw", "--dtw-min-gain", "0"]))
+    assert default.dtw_min_gain == 0.1 and always.dtw_min_gain == 0.0
     assert config_record(default)["dtw_min_gain"] == 0.1
-    assert config_record(default) != config_record(paper)
-    assert fit_tag(default) != fit_tag(paper) and "-g" not in fit_tag(paper)
+    assert config_record(default) != config_record(always)
+    assert fit_tag(default) != fit_tag(always) and "-g" not in fit_tag(always)
     sweep = sweep_from_args(parse_args(["--experiment", "button", "--dtw-min-gain", "0.2"]))
     assert sweep.base.dtw_min_gain == 0.2
 
