@@ -9,8 +9,9 @@ Usage (the service's main loop, or a test)::
 
 Each received trajectory is kept as its msgpack wire encoding, one file per trajectory id, so
 a restarted learner reloads exactly what it acknowledged before and counts no duplicate. The
-latest fit of each pair is kept too: a restart whose data did not change serves the same
-weights (same version) instead of fitting again.
+latest fit of each pair is kept too, with what made it: a restart whose data, code and package
+versions did not change serves the same weights (same version) instead of fitting again; a fit
+made by other code or versions is set aside and the pair fitted again.
 """
 
 from __future__ import annotations
@@ -31,6 +32,8 @@ from common import wire
 from common.embedding import ProxyData, TrajKey
 from common.experiment import RunConfig
 from common.pipeline import learn_embedding, skill_spec
+from common.skills import RUN_CODE, code_fingerprint
+from common.versions import RESULT_PACKAGES, package_versions
 from services.messages import check_demo, layout, pairing_message, weights_message
 
 log = logging.getLogger(__name__)
@@ -139,11 +142,19 @@ class Published:
         return self.weights.source_robot, self.weights.target_robot
 
 
-class FitStore:
-    """The latest fit per pair: weights and pairing as wire messages, and their data digest."""
+def fit_provenance() -> dict[str, object]:
+    """What made a fit besides its data and configuration: the run code's fingerprint and the
+    versions of the packages that change results (a fit is reused only under both)."""
+    return {"code": code_fingerprint(RUN_CODE), "versions": package_versions(RESULT_PACKAGES)}
 
-    def __init__(self, folder: Path) -> None:
+
+class FitStore:
+    """The latest fit per pair: weights and pairing as wire messages, their data digest and
+    their provenance (:func:`fit_provenance`)."""
+
+    def __init__(self, folder: Path, provenance: dict[str, object] | None = None) -> None:
         self.folder = folder
+        self.provenance = fit_provenance() if provenance is None else provenance
         folder.mkdir(parents=True, exist_ok=True)
 
     def _paths(self, pair: Pair) -> tuple[Path, Path, Path]:
@@ -155,19 +166,27 @@ class FitStore:
         weights, pairing, info = self._paths(fit.pair)
         _write_atomic(weights, wire.encode(fit.weights))
         _write_atomic(pairing, wire.encode(fit.pairing))
-        _write_atomic(info, json.dumps({"digest": fit.digest}).encode())
+        _write_atomic(info, json.dumps({"digest": fit.digest, **self.provenance}).encode())
 
     def load_all(self) -> dict[Pair, Published]:
+        """The stored fits that this code and these package versions would make again; the
+        others (and unreadable ones) are logged and left out, so their pairs are fitted anew."""
         out = {}
         for info in sorted(self.folder.glob("*.json")):
             pair = tuple(info.name.removesuffix(".json").split("__"))
             try:
+                stored = json.loads(info.read_text())
                 weights, pairing, _ = self._paths(pair)
                 fit = Published(wire.decode(weights.read_bytes(), wire.EmbeddingWeights),
                                 wire.decode(pairing.read_bytes(), wire.Pairing),
-                                json.loads(info.read_text())["digest"])
+                                stored["digest"])
             except (OSError, ValueError, KeyError, TypeError) as exc:
                 log.warning("ignoring stored fit %s: %s", info, exc)
+                continue
+            made_by = {k: stored.get(k) for k in self.provenance}
+            if made_by != self.provenance:
+                log.warning("ignoring stored fit %s: made by %s, this learner is %s",
+                            info, made_by, self.provenance)
                 continue
             out[fit.pair] = fit
         return out

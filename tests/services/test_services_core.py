@@ -4,6 +4,7 @@ and feature targets, the expected counts, and the wire conversions."""
 from __future__ import annotations
 
 import argparse
+import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -14,6 +15,7 @@ from common import wire
 from common.embedding import TrajKey
 from common.experiment import RunConfig, add_run_args, run_config_from_args
 from common.pipeline import all_feature_targets, learn_embedding, proxy_data
+from common.skills import RUN_CODE, code_fingerprint
 from common.transport import AliveEvent
 from services.embedding_learner.core import (
     LearnerCore,
@@ -130,6 +132,28 @@ def test_learner_fits_once_complete_and_restart_keeps_the_fit(tmp_path: Path, ti
     served = embedding_from_message(wire.decode(wire.encode(fit.weights)))
     x = np.random.default_rng(0).normal(size=(5, 8))
     np.testing.assert_array_equal(served.g(x), inproc.g(x))
+
+
+@pytest.mark.parametrize("stale", [
+    lambda info: {**info, "code": "0" * 16},                    # other run code
+    lambda info: {**info, "versions": {**info["versions"], "torch": "0.0"}},
+    lambda info: {"digest": info["digest"]},                    # stored before provenance
+])
+def test_restart_refits_what_other_code_made(tmp_path: Path, tiny_cfg, tiny_skills,
+                                             stale) -> None:
+    core = LearnerCore(tiny_cfg, tmp_path, LEARNER)
+    for msg in _all_proxies(tiny_skills):
+        core.receive(msg)
+    fit = core.fit(("arm3", "arm4"))
+    (info,) = (tmp_path / "fits" / fit_tag(tiny_cfg)).glob("*.json")
+    stored = json.loads(info.read_text())
+    assert stored["code"] == code_fingerprint(RUN_CODE)
+    info.write_text(json.dumps(stale(stored)))
+    restarted = LearnerCore(tiny_cfg, tmp_path, LEARNER)
+    assert restarted.latest == {} and restarted.due() == [("arm3", "arm4")]
+    again = restarted.fit(("arm3", "arm4"))
+    assert again.weights.version > fit.weights.version
+    assert LearnerCore(tiny_cfg, tmp_path, LEARNER).due() == []
 
 
 def test_an_ensemble_crosses_the_wire(tiny_cfg, tiny_skills) -> None:
