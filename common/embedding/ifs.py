@@ -2,11 +2,9 @@
 
 Loss per pair (s_S, s_T) of normalised states, averaged over a minibatch:
     w_ae_S ‖s_S − Dec_S(f(s_S))‖² + w_ae_T ‖s_T − Dec_T(g(s_T))‖² + w_sim ‖f(s_S) − g(s_T)‖².
-f and g have untied weights and different input sizes. With `em_rounds > 0` the pairing is
-re-estimated by DTW in the learned feature space after each round of training (§3.2.2), and
-training continues from the current weights on the new pairs. With `dtw_min_gain > 0` a
-trajectory pair takes DTW's alignment only on a clear gain (`dtw_repair`), and a re-pairing that
-changes no pair ends the alternation: the time pairs stand and are not trained on longer.
+f and g have untied weights and different input sizes. One fit trains on the pairing it is
+given; the EM of §3.2.2 (re-pair by DTW in the learned space, fit again) is every method's,
+:func:`common.embedding.factory.fit_embedding_em`.
 """
 
 from __future__ import annotations
@@ -19,13 +17,7 @@ from common.embedding.data import ProxyData
 from common.embedding.embedding import FitResult, MappedEmbedding
 from common.embedding.maps import MLPMap, init_mlp, mlp_forward
 from common.embedding.normalize import Normalizer
-from common.embedding.pairing import (
-    Pairing,
-    dtw_repair,
-    mean_step_offset,
-    paired_states,
-    same_pairs,
-)
+from common.embedding.pairing import Pairing, mean_step_offset, paired_states
 from common.embedding.training import AdamSchedule, EpochLog, train_adam
 
 
@@ -37,16 +29,7 @@ class IFSConfig:
         default with feature_dim 60 is the authors' x → 60 → 60 → 60.
     feature_dim: size of the shared feature space.
     decoder_hidden: hidden layer sizes of Dec_S and Dec_T (features → hidden → state).
-    epochs, batch_size, lr: Adam schedule of the first round.
-    em_rounds: DTW re-pairing rounds after the first training, each going on training the
-        same networks (0: keep the given pairing). The product's DTW does not use it: it is
-        :func:`~common.embedding.factory.fit_embedding_em`, every method's EM, which refits
-        from scratch; this in-fit EM stays for the library and the committed experiments.
-    em_epochs: epochs of each later round (None: same as `epochs`).
-    dtw_band: Sakoe–Chiba half-width of the re-pairing DTW in steps (None: unconstrained).
-    dtw_min_gain: a trajectory pair takes DTW's re-pairing only if it lowers the pair's summed
-        feature distance by more than this fraction, and a re-pairing that changes nothing
-        ends the rounds (0: DTW's always, every round trained).
+    epochs, batch_size, lr: Adam schedule.
     w_ae_S, w_ae_T, w_sim: weights of the two autoencoder terms and of the similarity term.
     """
 
@@ -56,10 +39,6 @@ class IFSConfig:
     epochs: int = 200
     batch_size: int = 256
     lr: float = 1e-3
-    em_rounds: int = 0
-    em_epochs: int | None = None
-    dtw_band: int | None = None
-    dtw_min_gain: float = 0.0
     w_ae_S: float = 1.0
     w_ae_T: float = 1.0
     w_sim: float = 1.0
@@ -104,33 +83,22 @@ def _embedding(nets: _Nets, norm_S: Normalizer, norm_T: Normalizer, version: int
                            norm_T, MLPMap.from_tensors(*nets.g), {"pairing_version": version})
 
 
-def _train_round(nets: _Nets, data: ProxyData, pairing: Pairing, norms: tuple, cfg: IFSConfig,
-                 epochs: int, gen: torch.Generator, round_index: int) -> list[EpochLog]:
+def _train(nets: _Nets, data: ProxyData, pairing: Pairing, norms: tuple, cfg: IFSConfig,
+           gen: torch.Generator) -> list[EpochLog]:
     xs, xt = paired_states(data, pairing)
     zs = torch.as_tensor(norms[0](xs), dtype=torch.float32)
     zt = torch.as_tensor(norms[1](xt), dtype=torch.float32)
     weights = {"ae_S": cfg.w_ae_S, "ae_T": cfg.w_ae_T, "sim": cfg.w_sim}
-    schedule = AdamSchedule(epochs, cfg.batch_size, cfg.lr)
-    return train_adam(nets.parameters(), _loss_fn(nets, zs, zt), weights, len(zs), schedule,
-                      gen, round_index)
+    schedule = AdamSchedule(cfg.epochs, cfg.batch_size, cfg.lr)
+    return train_adam(nets.parameters(), _loss_fn(nets, zs, zt), weights, len(zs), schedule, gen)
 
 
 def fit_ifs(data: ProxyData, pairing: Pairing, cfg: IFSConfig, seed: int,
             norms: tuple[Normalizer, Normalizer]) -> FitResult:
-    """Train f, g (and decoders) on `pairing`, then optionally alternate with DTW re-pairing."""
+    """Train f, g (and decoders) on `pairing` from initial weights drawn with `seed`."""
     gen = torch.Generator().manual_seed(seed)
     nets = _init_nets(data.source_dim, data.target_dim, cfg, gen)
-    logs = _train_round(nets, data, pairing, norms, cfg, cfg.epochs, gen, 0)
-    emb = _embedding(nets, *norms, pairing.version)
-    for r in range(1, cfg.em_rounds + 1):
-        repaired = dtw_repair(data, pairing, emb.f, emb.g, cfg.dtw_band, cfg.dtw_min_gain)
-        if cfg.dtw_min_gain > 0 and same_pairs(repaired, pairing):
-            break
-        pairing = repaired
-        epochs = cfg.epochs if cfg.em_epochs is None else cfg.em_epochs
-        logs += _train_round(nets, data, pairing, norms, cfg, epochs, gen, r)
-        emb = _embedding(nets, *norms, pairing.version)
+    logs = _train(nets, data, pairing, norms, cfg, gen)
     info = {"final_loss": logs[-1].loss if logs else float("nan"),
             "mean_step_offset": mean_step_offset(pairing)}
-    return FitResult(emb, pairing, tuple(logs), info)
-
+    return FitResult(_embedding(nets, *norms, pairing.version), pairing, tuple(logs), info)

@@ -14,9 +14,8 @@ LossTerms = Callable[[torch.Tensor], Mapping[str, torch.Tensor]]
 @dataclass(frozen=True)
 class EpochLog:
     """Mean losses over one epoch's minibatches. `terms` are unweighted; `loss` is the weighted
-    total that was minimised. `round` is the EM round (0 when pairings are not re-estimated)."""
+    total that was minimised."""
 
-    round: int
     epoch: int
     loss: float
     terms: Mapping[str, float]
@@ -33,7 +32,7 @@ class AdamSchedule:
 
 def train_adam(params: Sequence[torch.Tensor], loss_terms: LossTerms,
                weights: Mapping[str, float], n: int, schedule: AdamSchedule,
-               generator: torch.Generator, round_index: int = 0) -> list[EpochLog]:
+               generator: torch.Generator) -> list[EpochLog]:
     """Minimise Σ_k weights[k]·loss_terms(batch)[k] over shuffled minibatches of range(n).
 
     `loss_terms(idx)` gets a LongTensor of row indices and returns each term's batch mean.
@@ -54,6 +53,6 @@ def train_adam(params: Sequence[torch.Tensor], loss_terms: LossTerms,
                 sums[k] = sums.get(k, 0.0) + float(v.detach())
             total += float(loss.detach())
             batches += 1
-        logs.append(EpochLog(round_index, epoch, total / batches,
+        logs.append(EpochLog(epoch, total / batches,
                              {k: v / batches for k, v in sums.items()}))
     return logs

@@ -59,27 +59,6 @@ def test_pairing_checks_shapes_and_data_checks_finiteness():
         ProxyData({TrajKey("a", 0, 0): np.array([[np.nan]])}, {TrajKey("a", 0, 0): np.ones((1, 1))})
 
 
-def test_dtw_em_improves_over_time_pairing():
-    """The target runs each path at time τ^p (faster or slower per condition): time pairing is
-    off by several steps; alternating training with DTW re-pairing recovers the warp."""
-    from .synthetic import two_view_data
-
-    T, warp = 40, {0: 0.6, 1: 1.6, 2: 0.7, 3: 1.5}
-    data, _, _ = two_view_data(samples=2, T=T, warp=warp)
-    start = time_pairing(data)
-    truth = {k: (lambda i, p=warp[k[0].condition]: (T - 1) * (i / (T - 1)) ** (1 / p))
-             for k in start.pairs}
-    cfg = EmbeddingConfig(ifs=IFSConfig(hidden=(32, 32), feature_dim=8, decoder_hidden=(32,),
-                                        epochs=60, batch_size=64, lr=3e-3, em_rounds=1,
-                                        em_epochs=30))
-    fit = fit_embedding_logged("ifs", data, start, cfg, seed=0)
-    assert fit.pairing.version == 1 and fit.embedding.meta["info.pairing_version"] == 1
-    assert {log.round for log in fit.logs} == {0, 1}
-    before, after = alignment_error(start, truth), alignment_error(fit.pairing, truth)
-    assert before > 3.0
-    assert after < 0.4 * before
-
-
 def _identity_view_data():
     """Source and target states in one 2-D space: conditions 0 and 1 run the target's path at
     τ^1.8 (DTW's alignment sums about 0.3 of the diagonal's distance), conditions 2 and 3 at the
@@ -115,26 +94,6 @@ def test_dtw_min_gain_keeps_the_alignment_unless_dtw_gains_enough():
     assert same_pairs(dtw_repair(data, start, same, same, min_gain=0.9), start)
     with pytest.raises(ValueError, match="min_gain"):
         dtw_repair(data, start, same, same, min_gain=1.0)
-
-
-def test_em_stops_when_a_repairing_changes_nothing():
-    """With every re-pairing refused the DTW rounds end at once: the fit is the time pairing's."""
-    from .synthetic import two_view_data
-
-    data, _, _ = two_view_data(samples=1, T=20, warp={0: 0.5, 1: 2.0})
-    small = dict(hidden=(16,), feature_dim=4, decoder_hidden=(16,), epochs=30, batch_size=64,
-                 lr=3e-3)
-    stopped = fit_embedding_logged("ifs", data, config=EmbeddingConfig(
-        ifs=IFSConfig(**small, em_rounds=3, dtw_min_gain=0.99)), seed=1)
-    plain = fit_embedding_logged("ifs", data, config=EmbeddingConfig(ifs=IFSConfig(**small)),
-                                 seed=1)
-    assert {log.round for log in stopped.logs} == {0} and stopped.info["mean_step_offset"] == 0
-    assert same_pairs(stopped.pairing, time_pairing(data)) and stopped.pairing.version == 0
-    x = data.source_states()[:7]
-    np.testing.assert_array_equal(stopped.embedding.f(x), plain.embedding.f(x))
-    moved = fit_embedding_logged("ifs", data, config=EmbeddingConfig(
-        ifs=IFSConfig(**small, em_rounds=2)), seed=1)
-    assert moved.pairing.version == 2 and {log.round for log in moved.logs} == {0, 1, 2}
 
 
 def test_the_shared_em_refits_the_whole_ensemble_from_scratch_on_its_final_pairs():

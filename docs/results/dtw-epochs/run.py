@@ -13,8 +13,9 @@ no such option.
 
 Written against the product's DTW before ``a52e277`` (ifs's own in-fit EM, which this script
 patches or sets); since then the product's DTW is every method's EM
-(``common.embedding.fit_embedding_em``), so at later code this script does not make its
-committed runs: check out the commit its README names.
+(``common.embedding.fit_embedding_em``), and after ``6aed60b`` the in-fit EM left the library
+(``IFSConfig.em_rounds``, ``ifs._train_round``), so at later code this script stops with that
+message: check out the commit its README names.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import sys  # noqa: E402
 from dataclasses import replace  # noqa: E402
 
 from common import pipeline  # noqa: E402
+from common.embedding import ifs  # noqa: E402
 from common.embedding.factory import EmbeddingConfig  # noqa: E402
 from common.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
 from common.scripts import run_script  # noqa: E402
@@ -39,6 +41,9 @@ def main() -> int:
                    help="epochs of each DTW re-pairing round of ifs")
     add_run_args(p)
     ns = p.parse_args()
+    if not hasattr(ifs, "_train_round"):
+        sys.exit("this script needs ifs's in-fit EM (removed after 6aed60b): "
+                 "check out the commit its README names")
     if ns.dtw_epochs < 1:
         p.error("--dtw-epochs must be >= 1")
     product = pipeline.embedding_config

@@ -20,8 +20,9 @@ option).
 
 Written against the product's DTW before ``a52e277`` (ifs's own in-fit EM, which this script
 patches or sets); since then the product's DTW is every method's EM
-(``common.embedding.fit_embedding_em``), so at later code this script does not make its
-committed runs: check out the commit its README names.
+(``common.embedding.fit_embedding_em``), and after ``6aed60b`` the in-fit EM left the library
+(``IFSConfig.em_rounds``, ``ifs._train_round``), so at later code this script stops with that
+message: check out the commit its README names.
 """
 
 from __future__ import annotations
@@ -112,6 +113,9 @@ def main() -> None:
                    help="train ifs's first round this many epochs before the first re-pairing "
                         "(the script's own; default: the product's, --embedding-epochs)")
     args = p.parse_args()
+    if not hasattr(ifs, "_train_round"):
+        sys.exit("this script needs ifs's in-fit EM (removed after 6aed60b): "
+                 "check out the commit its README names")
     if args.first_epochs is not None:
         factory.fit_ifs = short_first_round(args.first_epochs)
     shown = " | ".join(f"partner of {i}: paired / true" for i in SHOWN_STEPS)

@@ -17,8 +17,9 @@ else; the product has no such option.
 
 Written against the product's DTW before ``a52e277`` (ifs's own in-fit EM, which this script
 patches or sets); since then the product's DTW is every method's EM
-(``common.embedding.fit_embedding_em``), so at later code this script does not make its
-committed runs: check out the commit its README names.
+(``common.embedding.fit_embedding_em``), and after ``6aed60b`` the in-fit EM left the library
+(``IFSConfig.em_rounds``, ``ifs._train_round``), so at later code this script stops with that
+message: check out the commit its README names.
 """
 
 from __future__ import annotations
@@ -65,6 +66,9 @@ def main() -> int:
                    help="the target's iLQG KL step (default: the experiment's)")
     add_run_args(p)
     ns = p.parse_args()
+    if not hasattr(ifs, "_train_round"):
+        sys.exit("this script needs ifs's in-fit EM (removed after 6aed60b): "
+                 "check out the commit its README names")
     factory.fit_ifs = fit_ifs_refit
     if ns.kl_step is not None:
         product = RunConfig.ilqg
