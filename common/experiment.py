@@ -64,10 +64,10 @@ EXPERIMENTS = {
     # pull's schedule and reject_worse were chosen on tuning seeds 100-103 and 105
     # (docs/results/pull-alpha-tuning), its three embedding members on seeds 100-103 and
     # 105-119 (docs/results/pull-target-variants), its velocity weight on seeds 100-103 and
-    # 105-119 (docs/results/velocity-weight)
+    # 105-119 (docs/results/velocity-weight: 0.3, then 0.1)
     "pull": ExperimentSpec("pull", "arm3", "tendon3", ("reach",), "pull",
                            AlphaSchedule(10.0, late_alpha=5.0, decay_from=12), reject_worse=True,
-                           embedding_members=3, velocity_weight=0.3),
+                           embedding_members=3, velocity_weight=0.1),
 }
 
 

@@ -51,24 +51,24 @@ def test_a_state_without_equal_halves_is_refused_when_weighted():
 
 def test_the_experiments_defaults_and_the_option():
     assert RunConfig(experiment="button").velocities == 1.0
-    assert RunConfig(experiment="pull").velocities == 0.3
+    assert RunConfig(experiment="pull").velocities == 0.1
     assert RunConfig(experiment="pull", velocity_weight=1.0).velocities == 1.0
-    assert embedding_config(RunConfig(experiment="pull")).velocity_weight == 0.3
+    assert embedding_config(RunConfig(experiment="pull")).velocity_weight == 0.1
     assert embedding_config(RunConfig(experiment="button")).velocity_weight == 1.0
 
 
 def test_the_command_line_option_reaches_the_run():
     p = argparse.ArgumentParser()
     add_run_args(p)
-    assert run_config_from_args(p.parse_args(["--experiment", "pull"])).velocities == 0.3
+    assert run_config_from_args(p.parse_args(["--experiment", "pull"])).velocities == 0.1
     cfg = run_config_from_args(p.parse_args(["--experiment", "pull", "--velocity-weight", "1"]))
     assert cfg.velocities == 1.0
 
 
 def test_the_run_record_and_the_fit_tag_hold_the_weight_used():
     default, explicit = RunConfig(experiment="pull"), RunConfig(experiment="pull",
-                                                                velocity_weight=0.3)
-    assert config_record(default)["velocity_weight"] == 0.3
+                                                                velocity_weight=0.1)
+    assert config_record(default)["velocity_weight"] == 0.1
     assert config_record(default) == config_record(explicit)
     plain = RunConfig(experiment="pull", velocity_weight=1.0)
     assert config_record(plain) != config_record(default)
