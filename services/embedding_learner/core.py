@@ -152,9 +152,9 @@ class FitStore:
     """The latest fit per pair: weights and pairing as wire messages, their data digest and
     their provenance (:func:`fit_provenance`)."""
 
-    def __init__(self, folder: Path, provenance: dict[str, object] | None = None) -> None:
+    def __init__(self, folder: Path) -> None:
         self.folder = folder
-        self.provenance = fit_provenance() if provenance is None else provenance
+        self.provenance = fit_provenance()
         folder.mkdir(parents=True, exist_ok=True)
 
     def _paths(self, pair: Pair) -> tuple[Path, Path, Path]:
@@ -176,17 +176,17 @@ class FitStore:
             pair = tuple(info.name.removesuffix(".json").split("__"))
             try:
                 stored = json.loads(info.read_text())
+                made_by = {k: stored.get(k) for k in self.provenance}
+                if made_by != self.provenance:
+                    log.warning("ignoring stored fit %s: made by %s, this learner is %s",
+                                info, made_by, self.provenance)
+                    continue
                 weights, pairing, _ = self._paths(pair)
                 fit = Published(wire.decode(weights.read_bytes(), wire.EmbeddingWeights),
                                 wire.decode(pairing.read_bytes(), wire.Pairing),
                                 stored["digest"])
-            except (OSError, ValueError, KeyError, TypeError) as exc:
+            except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
                 log.warning("ignoring stored fit %s: %s", info, exc)
-                continue
-            made_by = {k: stored.get(k) for k in self.provenance}
-            if made_by != self.provenance:
-                log.warning("ignoring stored fit %s: made by %s, this learner is %s",
-                            info, made_by, self.provenance)
                 continue
             out[fit.pair] = fit
         return out
