@@ -109,8 +109,8 @@ def embedding_config(cfg: RunConfig) -> EmbeddingConfig:
 def learn_embedding(cfg: RunConfig, data: ProxyData, say: Say = _quiet) -> FitResult:
     """Fit the run's method on the proxy data's time pairs and, with DTW alignment, go on with
     the EM that every method shares (:func:`~common.embedding.fit_embedding_em`: re-pair in the
-    whole embedding's feature space, refit from scratch; docs/results/dtw-refit compares it with
-    ifs's own EM on pull's tuning seeds)."""
+    whole embedding's feature space, refit from scratch; docs/results/dtw-refit compares it on
+    pull's tuning seeds with the EM inside ifs's fit that came before it, removed since)."""
     method = "none" if cfg.method == "shaped" else cfg.method
     rounds = cfg.dtw_rounds if cfg.alignment == "dtw" and method != "none" else 0
     fit = fit_embedding_em(method, data, time_pairing(data, cfg.proxy_tasks),
