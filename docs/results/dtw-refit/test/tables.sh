@@ -9,7 +9,7 @@ empty=$(mktemp -d)
 table() { local base=$1; shift
     python $R/pull-target-variants/table.py "$empty" --baseline "time $base" \
         --rows "time $base" "own-EM ifs-dtw" "shared-EM ifs-dtw" --at "$@"; }
-# button's time runs are its sweeps' (the same curves at every run code since); pull's at the
+# button's time runs are its sweeps' (their curves unchanged since these DTW runs); pull's at the
 # velocity weight 0.3 of these DTW runs, kept in velocity-weight/ (w03: 0-14 and 20-34) since
 # pull's sweeps were run again at 0.1, and the 20-34 DTW before in pull-seeds-20-34/w03/
 echo "## button, seeds 0-14"
