@@ -7,9 +7,11 @@ For one seed: the proxy data of a run of ``--experiment`` (skills learned or loa
 ``--cache``), as they are and re-timed as ``../dtw-rate/run.py`` re-times them (every target
 demo at one rate, ``--gamma``; each demo its own pace, exponents ``1.5^u``, u uniform in
 [−1, 1], drawn from the seed), f and g fitted on the time pairs as a run fits its first round
-(one member), then per trajectory pair the gain 1 − cost(DTW's path) / cost(time pairs), the
-quantity ``--dtw-min-gain`` is compared with. Printed per setting and proxy task: quantiles of
-the gain over the trajectory pairs and the share above 0.05, 0.1 and 0.2.
+(``--members`` fits side by side, the space the product's EM re-pairs in; default one: the
+``gains-*.md`` beside this script were made so, pull's at its velocity weight then, 1), then
+per trajectory pair the gain 1 − cost(DTW's path) / cost(time pairs), the quantity
+``--dtw-min-gain`` is compared with. Printed per setting and proxy task: quantiles of the gain
+over the trajectory pairs and the share above 0.05, 0.1 and 0.2.
 """
 
 from __future__ import annotations
@@ -51,11 +53,19 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=100)
     p.add_argument("--gamma", type=float, default=1.5)
     p.add_argument("--cache", type=Path, required=True)
+    p.add_argument("--members", type=int, default=1,
+                   help="fits of the embedding side by side (pull's runs use 3)")
+    p.add_argument("--velocity-weight", type=float, default=None,
+                   help="the embedding input's velocity weight (default: the experiment's)")
+    p.add_argument("--as-they-are", action="store_true",
+                   help="only the demos as they are (no re-timed settings)")
     a = p.parse_args()
-    cfg = RunConfig(experiment=a.experiment, seed=a.seed, cache=a.cache, embedding_members=1)
+    cfg = RunConfig(experiment=a.experiment, seed=a.seed, cache=a.cache,
+                    embedding_members=a.members, velocity_weight=a.velocity_weight)
     data = proxy_data(cfg, proxy_skills(cfg, cfg.spec.source_robot),
                       proxy_skills(cfg, cfg.spec.target_robot))
-    settings = {"as they are": data,
+    settings = {"as they are": data} if a.as_they_are else {
+                "as they are": data,
                 f"one rate {a.gamma:g}": retimed_data(
                     data, demo_gammas(data.target, a.gamma, 1.0, a.seed)),
                 "own paces": retimed_data(data, demo_gammas(data.target, 1.0, 1.5, a.seed))}
