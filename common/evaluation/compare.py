@@ -6,12 +6,15 @@ For every curve (``runs/<curve>/seed<k>/results.json``) present in both folders 
 many seeds' success curves are identical, the largest difference of one iteration's success,
 and whether the rerun's mean success at the report's iterations (5, 10, last) lies inside the
 reference's 95% bootstrap interval. Exit status 0 when every common curve lies inside, 1 when
-one does not, 2 when the folders share no curve.
+one does not, 2 when the folders share no curve. When the two folders record different CPUs
+(``report.md``'s ``machine cpu``, or a run's ``config.json``) it says so: runs repeat bit for
+bit only on the same kind of CPU, so across CPUs only the intervals can agree.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -73,6 +76,24 @@ def compare_reports(reference: Path, rerun: Path) -> list[CurveComparison]:
     return [compare_curve(n, ref[n], new[n]) for n in names]
 
 
+def recorded_cpu(report: Path) -> str | None:
+    """The CPU a report folder says it was made on: its ``report.md``, else its first run's
+    ``config.json`` (runs record the machine since 2026-12-20); None if neither says."""
+    prefix = "- machine cpu: "
+    try:
+        for line in (Path(report) / "report.md").read_text().splitlines():
+            if line.startswith(prefix):
+                return line[len(prefix):].strip()
+    except OSError:
+        pass
+    for path in sorted(Path(report).glob("runs/*/seed*/config.json")):
+        try:
+            return str(json.loads(path.read_text())["machine"]["cpu"])
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+    return None
+
+
 def format_comparison(rows: list[CurveComparison]) -> str:
     """A Markdown table of the comparisons."""
     lines = ["| curve | seeds | identical curves | max Δ success | inside the intervals |",
@@ -96,6 +117,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{ns.reference} and {ns.rerun} share no curve with a common seed")
         return 2
     print(format_comparison(rows))
+    cpus = recorded_cpu(ns.reference), recorded_cpu(ns.rerun)
+    if None not in cpus and cpus[0] != cpus[1]:
+        print(f"\nMade on different CPUs ({cpus[0]}; {cpus[1]}): identical curves are not "
+              "expected, only the intervals can agree.")
     return 0 if all(r.reproduced for r in rows) else 1
 
 

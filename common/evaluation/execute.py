@@ -4,6 +4,8 @@ A run folder holds what :func:`common.inproc.run_inproc` writes (``results.json`
 ``curve.png``), the run's configuration (``config.json``, written only once the run has
 finished, so an interrupted run is never mistaken for a finished one), the target's final
 policies (``policies.npz``, for the report's image strips) and ``error.txt`` if it failed.
+``config.json`` also names the machine (CPU, cores, memory, OS) beside the configuration, not in
+it: a run is reused on any machine, but only the same kind of CPU repeats it bit for bit.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from common.evaluation import environment
 from common.evaluation.plan import PlannedRun
 from common.experiment import RunConfig
 from common.inproc import run_inproc
@@ -85,7 +88,8 @@ def run_one(run: PlannedRun, command: str, say: Say) -> Outcome:
         (folder / ERROR_FILE).write_text(traceback.format_exc())
         say(f"[{run.name} seed {run.seed}] FAILED, see {folder / ERROR_FILE}")
         return Outcome(run, "failed")
-    record = {"config": config_record(run.cfg), "command": command}
+    record = {"config": config_record(run.cfg), "command": command,
+              "machine": environment.machine()}
     (folder / CONFIG_FILE).write_text(json.dumps(record, indent=2) + "\n")
     return Outcome(run, "ran", results)
 

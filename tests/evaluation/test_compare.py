@@ -1,11 +1,12 @@
 """The report comparison: an identical rerun reproduces, a shifted one is caught, and the
 command's exit status says which."""
 
+import json
 from pathlib import Path
 
 import numpy as np
 
-from common.evaluation.compare import compare_reports, main
+from common.evaluation.compare import compare_reports, main, recorded_cpu
 from common.results import RunResults, save_results
 
 CURVES = {0: [0.0, 0.2, 0.5, 0.7, 0.9, 0.9, 1.0, 1.0, 0.95, 1.0],
@@ -42,3 +43,28 @@ def test_only_common_seeds_count_and_disjoint_reports_say_so(tmp_path, capsys):
     assert row.seeds == (1,) and row.identical == 1
     assert main([str(ref), str(tmp_path / "empty")]) == 2
     assert "share no curve" in capsys.readouterr().out
+
+
+def _say_cpu(report: Path, cpu: str) -> None:
+    (report / "report.md").write_text(f"# Evaluation\n\n- machine cpu: {cpu}\n- machine cores: 2\n")
+
+
+def test_reports_from_different_cpus_are_named(tmp_path, capsys):
+    ref, new = _report(tmp_path / "a"), _report(tmp_path / "b")
+    _say_cpu(ref, "Intel Xeon")
+    assert main([str(ref), str(new)]) == 0
+    assert "different CPUs" not in capsys.readouterr().out  # the rerun names none
+    _say_cpu(new, "Intel Xeon")
+    main([str(ref), str(new)])
+    assert "different CPUs" not in capsys.readouterr().out
+    _say_cpu(new, "AMD EPYC")
+    main([str(ref), str(new)])
+    assert "different CPUs (Intel Xeon; AMD EPYC)" in capsys.readouterr().out
+
+
+def test_a_run_config_names_the_cpu_when_no_report_does(tmp_path):
+    new = _report(tmp_path / "b")
+    (new / "runs" / "ifs-time" / "seed0" / "config.json").write_text(
+        json.dumps({"config": {}, "command": "c", "machine": {"cpu": "AMD EPYC"}}))
+    assert recorded_cpu(new) == "AMD EPYC"
+    assert recorded_cpu(tmp_path / "nothing") is None

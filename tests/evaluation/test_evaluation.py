@@ -3,6 +3,7 @@ sweep (2 methods × 2 seeds) through the command line: the report's files and co
 second run that reuses every finished run."""
 
 import csv
+import json
 import shutil
 from dataclasses import replace
 
@@ -98,6 +99,8 @@ def test_report_has_its_files_and_columns(report):
             folder = out / "runs" / run / f"seed{seed}"
             for name in ("results.json", "config.json", "policies.npz"):
                 assert (folder / name).is_file(), folder / name
+            recorded = json.loads((folder / "config.json").read_text())
+            assert recorded["machine"]["cpu"] and recorded["machine"]["cores"]
     with (out / "table.csv").open() as f:
         rows = list(csv.DictReader(f))
     assert list(rows[0]) == CSV_COLUMNS
