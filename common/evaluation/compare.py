@@ -77,8 +77,9 @@ def compare_reports(reference: Path, rerun: Path) -> list[CurveComparison]:
 
 
 def recorded_cpu(report: Path) -> str | None:
-    """The CPU a report folder says it was made on: its ``report.md``, else its first run's
-    ``config.json`` (runs record the machine since 2026-12-20); None if neither says."""
+    """The CPU a report folder says it was made on: its ``report.md``'s ``- machine cpu:``
+    line (as :mod:`common.evaluation.report` writes it), else its first run's ``config.json``
+    (runs record the machine since 2026-12-20); None if neither says."""
     prefix = "- machine cpu: "
     try:
         for line in (Path(report) / "report.md").read_text().splitlines():
