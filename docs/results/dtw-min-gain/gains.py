@@ -8,7 +8,7 @@ For one seed: the proxy data of a run of ``--experiment`` (skills learned or loa
 demo at one rate, ``--gamma``; each demo its own pace, exponents ``1.5^u``, u uniform in
 [−1, 1], drawn from the seed), f and g fitted on the time pairs as a run fits its first round
 (``--members`` fits side by side, the space the product's EM re-pairs in; default one: the
-``gains-*.md`` beside this script were made so, pull's at its velocity weight then, 1), then
+``gains-*.md`` beside this script were made so, pull's at its velocity weight then, 0.3), then
 per trajectory pair the gain 1 − cost(DTW's path) / cost(time pairs), the quantity
 ``--dtw-min-gain`` is compared with. Printed per setting and proxy task: quantiles of the gain
 over the trajectory pairs and the share above 0.05, 0.1 and 0.2.
