@@ -7,7 +7,8 @@ many seeds' success curves are identical, the largest difference of one iteratio
 and whether the rerun's mean success at the report's iterations (5, 10, last) lies inside the
 reference's 95% bootstrap interval. Exit status 0 when every common curve lies inside, 1 when
 one does not, 2 when the folders share no curve. When the two folders record different CPUs
-(``report.md``'s ``machine cpu``, or a run's ``config.json``) it says so: runs repeat bit for
+(``report.md``'s ``machine cpu`` lines, or a run's ``config.json``: model name, family and
+model, vector extensions) it says so: runs repeat bit for
 bit only on the same kind of CPU, so across CPUs only the intervals can agree.
 """
 
@@ -20,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from common.evaluation.environment import parse_machine_lines
 from common.evaluation.stats import Summary, summarize
 from common.results import RunResults, load_results
 
@@ -76,23 +78,34 @@ def compare_reports(reference: Path, rerun: Path) -> list[CurveComparison]:
     return [compare_curve(n, ref[n], new[n]) for n in names]
 
 
-def recorded_cpu(report: Path) -> str | None:
-    """The CPU a report folder says it was made on: its ``report.md``'s ``- machine cpu:``
-    line (as :mod:`common.evaluation.report` writes it), else its first run's ``config.json``
-    (runs record the machine since 2026-12-20); None if neither says."""
-    prefix = "- machine cpu: "
+_CPU_KEYS = ("cpu", "cpu id", "cpu simd")
+
+
+def recorded_cpu(report: Path) -> dict[str, str]:
+    """What a report folder says of the CPU it was made on (model name, and since 2026-12-22
+    family/model and vector extensions): its ``report.md``'s ``- machine cpu…`` lines (as
+    :mod:`common.evaluation.report` writes them), else its first run's ``config.json`` (runs
+    record the machine since 2026-12-20); empty if neither says."""
     try:
-        for line in (Path(report) / "report.md").read_text().splitlines():
-            if line.startswith(prefix):
-                return line[len(prefix):].strip()
+        lines = parse_machine_lines((Path(report) / "report.md").read_text())
     except OSError:
-        pass
+        lines = {}
+    if "cpu" in lines:
+        return {k: lines[k] for k in _CPU_KEYS if k in lines}
     for path in sorted(Path(report).glob("runs/*/seed*/config.json")):
         try:
-            return str(json.loads(path.read_text())["machine"]["cpu"])
+            info = json.loads(path.read_text())["machine"]
+            return {k: str(info[k]) for k in _CPU_KEYS if k in info}
         except (OSError, ValueError, KeyError, TypeError):
             continue
-    return None
+    return {}
+
+
+def cpu_difference(a: dict[str, str], b: dict[str, str]) -> str | None:
+    """How two recorded CPUs differ, on the entries both record (None: they do not, or one
+    records nothing)."""
+    keys = [k for k in _CPU_KEYS if k in a and k in b and a[k] != b[k]]
+    return "; ".join(f"{k}: {a[k]} against {b[k]}" for k in keys) or None
 
 
 def format_comparison(rows: list[CurveComparison]) -> str:
@@ -118,9 +131,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{ns.reference} and {ns.rerun} share no curve with a common seed")
         return 2
     print(format_comparison(rows))
-    cpus = recorded_cpu(ns.reference), recorded_cpu(ns.rerun)
-    if None not in cpus and cpus[0] != cpus[1]:
-        print(f"\nMade on different CPUs ({cpus[0]}; {cpus[1]}): identical curves are not "
+    differ = cpu_difference(recorded_cpu(ns.reference), recorded_cpu(ns.rerun))
+    if differ is not None:
+        print(f"\nMade on different CPUs ({differ}): identical curves are not "
               "expected, only the intervals can agree.")
     return 0 if all(r.reproduced for r in rows) else 1
 

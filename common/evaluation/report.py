@@ -256,7 +256,7 @@ def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
              f"`{environment.git_revision()}` by", "", "```", command, "```", "",
              "## Environment", "",
              *(f"- {k}: {v}" for k, v in environment.versions().items()),
-             *(f"- machine {k}: {v}" for k, v in environment.machine().items()), "",
+             *environment.machine_lines(), "",
              "## Sweep", "",
              f"- seeds: {' '.join(map(str, sweep.seeds))}; runs: "
              + ", ".join(f"{v} {k}" for k, v in counts.items()),

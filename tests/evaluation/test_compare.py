@@ -6,7 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from common.evaluation.compare import compare_reports, main, recorded_cpu
+from common.evaluation.compare import compare_reports, cpu_difference, main, recorded_cpu
+from common.evaluation.environment import machine, machine_lines, parse_machine_lines
 from common.results import RunResults, save_results
 
 CURVES = {0: [0.0, 0.2, 0.5, 0.7, 0.9, 0.9, 1.0, 1.0, 0.95, 1.0],
@@ -46,7 +47,15 @@ def test_only_common_seeds_count_and_disjoint_reports_say_so(tmp_path, capsys):
 
 
 def _say_cpu(report: Path, cpu: str) -> None:
-    (report / "report.md").write_text(f"# Evaluation\n\n- machine cpu: {cpu}\n- machine cores: 2\n")
+    lines = machine_lines({"cpu": cpu, "cores": "2"})
+    (report / "report.md").write_text("# Evaluation\n\n- seeds: 0 1\n" + "\n".join(lines) + "\n")
+
+
+def test_machine_lines_read_back_as_written():
+    info = {"cpu": "AMD EPYC 9R14: 96-Core", "cores": "2", "os": "Linux-6.1"}
+    assert parse_machine_lines("# Report\n- seeds: 0\n" + "\n".join(machine_lines(info))) == info
+    here = parse_machine_lines("\n".join(machine_lines()))
+    assert {"cpu", "cores", "memory", "os"} <= set(here) and here == machine()
 
 
 def test_reports_from_different_cpus_are_named(tmp_path, capsys):
@@ -59,12 +68,24 @@ def test_reports_from_different_cpus_are_named(tmp_path, capsys):
     assert "different CPUs" not in capsys.readouterr().out
     _say_cpu(new, "AMD EPYC")
     main([str(ref), str(new)])
-    assert "different CPUs (Intel Xeon; AMD EPYC)" in capsys.readouterr().out
+    assert "different CPUs (cpu: Intel Xeon against AMD EPYC)" in capsys.readouterr().out
+
+
+def test_cpus_differ_only_on_what_both_record():
+    old = {"cpu": "AMD EPYC"}
+    zen3 = {"cpu": "AMD EPYC", "cpu id": "family 25 model 1 stepping 1", "cpu simd": "avx2 fma"}
+    zen4 = {"cpu": "AMD EPYC", "cpu id": "family 25 model 17 stepping 1",
+            "cpu simd": "avx2 fma avx512f"}
+    assert cpu_difference(old, zen3) is None and cpu_difference(zen3, {}) is None
+    assert cpu_difference(zen3, dict(zen3)) is None
+    assert cpu_difference(zen3, zen4) == ("cpu id: family 25 model 1 stepping 1 against family 25 "
+                                          "model 17 stepping 1; cpu simd: avx2 fma against "
+                                          "avx2 fma avx512f")
 
 
 def test_a_run_config_names_the_cpu_when_no_report_does(tmp_path):
     new = _report(tmp_path / "b")
     (new / "runs" / "ifs-time" / "seed0" / "config.json").write_text(
         json.dumps({"config": {}, "command": "c", "machine": {"cpu": "AMD EPYC"}}))
-    assert recorded_cpu(new) == "AMD EPYC"
-    assert recorded_cpu(tmp_path / "nothing") is None
+    assert recorded_cpu(new) == {"cpu": "AMD EPYC"}
+    assert recorded_cpu(tmp_path / "nothing") == {}
