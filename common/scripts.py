@@ -4,12 +4,14 @@ command line recorded in ``results.json`` so that the run can be made again."""
 
 from __future__ import annotations
 
+import argparse
 import shlex
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from common import inproc
-from common.experiment import RunConfig
+from common.experiment import RunConfig, add_run_args, run_config_from_args
 from common.results import RunResults
 
 _ROOT = Path(__file__).resolve().parent.parent
@@ -26,3 +28,14 @@ def run_script(cfg: RunConfig, script: str | Path) -> RunResults:
     ``__file__``) invoked with this process's arguments."""
     return inproc.run_inproc(cfg, say=lambda msg: print(msg, flush=True),
                              command=script_command(script))
+
+
+def run_patched(script: str | Path, description: str, patch: Callable[[], None]) -> int:
+    """The ``main`` of a script that takes ``run_local.py``'s options as they are: parse them,
+    ``patch()`` the product in this process, then :func:`run_script`; returns the exit status."""
+    p = argparse.ArgumentParser(description=description)
+    add_run_args(p)
+    cfg = run_config_from_args(p.parse_args())
+    patch()
+    run_script(cfg, script)
+    return 0

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from common import inproc
-from common.scripts import run_script, script_command
+from common.scripts import run_patched, run_script, script_command
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = sorted(p for p in (ROOT / "docs/results").glob("*/run.py"))
@@ -35,6 +35,21 @@ def test_run_script_hands_the_config_and_the_processs_command_to_the_product(mon
     monkeypatch.setattr(sys, "argv", ["run.py", "--seed", "2"])
     assert run_script("the config", ROOT / "docs/results/via-proxy/run.py") == "results"
     assert seen == {"cfg": "the config", "command": "python docs/results/via-proxy/run.py --seed 2"}
+
+
+def test_run_patched_parses_the_run_options_then_patches_then_runs(monkeypatch):
+    order = []
+
+    def fake_run_inproc(cfg, say, command):
+        order.append(("run", cfg.seed, cfg.experiment, command))
+
+    monkeypatch.setattr(inproc, "run_inproc", fake_run_inproc)
+    monkeypatch.setattr(sys, "argv", ["run.py", "--experiment", "pull", "--seed", "7"])
+    script = ROOT / "docs/results/button-keep-solved/run.py"
+    assert run_patched(script, "what", lambda: order.append(("patch",))) == 0
+    assert order == [("patch",), ("run", 7, "pull",
+                                  "python docs/results/button-keep-solved/run.py "
+                                  "--experiment pull --seed 7")]
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.parent.name)

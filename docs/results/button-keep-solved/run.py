@@ -19,14 +19,12 @@ from common.threads import limit_threads
 
 limit_threads()
 
-import argparse  # noqa: E402
 import sys  # noqa: E402
 from collections.abc import Mapping, Sequence  # noqa: E402
 
 from common import inproc  # noqa: E402
 from common.costs import Cost  # noqa: E402
-from common.experiment import add_run_args, run_config_from_args  # noqa: E402
-from common.scripts import run_script  # noqa: E402
+from common.scripts import run_patched  # noqa: E402
 from common.trajectory import Trajectory  # noqa: E402
 from common.trajopt.algorithm import ILQG, IterationLog  # noqa: E402
 from common.trajopt.policy import LinearGaussianPolicy  # noqa: E402
@@ -64,13 +62,12 @@ class KeepSolved(ILQG):
               "is sampled again", flush=True)
 
 
-def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    add_run_args(p)
-    cfg = run_config_from_args(p.parse_args())
+def _patch() -> None:
     inproc.ILQG = KeepSolved
-    run_script(cfg, __file__)
-    return 0
+
+
+def main() -> int:
+    return run_patched(__file__, __doc__.split("\n\n")[0], _patch)
 
 
 if __name__ == "__main__":

@@ -21,7 +21,6 @@ from common.threads import limit_threads
 
 limit_threads()
 
-import argparse  # noqa: E402
 import sys  # noqa: E402
 from dataclasses import dataclass, replace  # noqa: E402
 
@@ -31,8 +30,8 @@ import torch  # noqa: E402
 from common import inproc, pipeline  # noqa: E402
 from common.embedding.data import ProxyData  # noqa: E402
 from common.embedding.embedding import FitResult, MappedEmbedding, _numpy_apply  # noqa: E402
-from common.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
-from common.scripts import run_script  # noqa: E402
+from common.experiment import RunConfig  # noqa: E402
+from common.scripts import run_patched  # noqa: E402
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,13 +88,12 @@ def learn_on_positions(cfg: RunConfig, data: ProxyData, say=lambda _m: None) -> 
     return _Fit(PositionsOnly(fit.embedding))
 
 
-def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    add_run_args(p)
-    cfg = run_config_from_args(p.parse_args())
+def _patch() -> None:
     inproc.learn_embedding = learn_on_positions
-    run_script(cfg, __file__)
-    return 0
+
+
+def main() -> int:
+    return run_patched(__file__, __doc__.split("\n\n")[0], _patch)
 
 
 if __name__ == "__main__":
