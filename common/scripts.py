@@ -30,12 +30,18 @@ def run_script(cfg: RunConfig, script: str | Path) -> RunResults:
                              command=script_command(script))
 
 
-def run_patched(script: str | Path, description: str, patch: Callable[[], None]) -> int:
-    """The ``main`` of a script that takes ``run_local.py``'s options as they are: parse them,
-    ``patch()`` the product in this process, then :func:`run_script`; returns the exit status."""
+def run_patched(script: str | Path, description: str,
+                patch: Callable[[argparse.Namespace], None],
+                add_args: Callable[[argparse.ArgumentParser], None] | None = None) -> int:
+    """The ``main`` of a script that takes ``run_local.py``'s options (and its own, from
+    ``add_args``): parse them, ``patch(options)`` the product in this process, then
+    :func:`run_script`; returns the exit status."""
     p = argparse.ArgumentParser(description=description)
+    if add_args is not None:
+        add_args(p)
     add_run_args(p)
-    cfg = run_config_from_args(p.parse_args())
-    patch()
+    ns = p.parse_args()
+    cfg = run_config_from_args(ns)
+    patch(ns)
     run_script(cfg, script)
     return 0

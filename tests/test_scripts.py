@@ -44,12 +44,14 @@ def test_run_patched_parses_the_run_options_then_patches_then_runs(monkeypatch):
         order.append(("run", cfg.seed, cfg.experiment, command))
 
     monkeypatch.setattr(inproc, "run_inproc", fake_run_inproc)
-    monkeypatch.setattr(sys, "argv", ["run.py", "--experiment", "pull", "--seed", "7"])
+    monkeypatch.setattr(sys, "argv", ["run.py", "--experiment", "pull", "--seed", "7",
+                                      "--extra", "2"])
     script = ROOT / "docs/results/button-keep-solved/run.py"
-    assert run_patched(script, "what", lambda: order.append(("patch",))) == 0
-    assert order == [("patch",), ("run", 7, "pull",
-                                  "python docs/results/button-keep-solved/run.py "
-                                  "--experiment pull --seed 7")]
+    assert run_patched(script, "what", lambda ns: order.append(("patch", ns.extra)),
+                       lambda p: p.add_argument("--extra", type=int)) == 0
+    assert order == [("patch", 2), ("run", 7, "pull",
+                                    "python docs/results/button-keep-solved/run.py "
+                                    "--experiment pull --seed 7 --extra 2")]
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.parent.name)

@@ -1,16 +1,17 @@
 """``run_local.py --inproc`` with a target that keeps a condition it has solved (run from the
 repo root)::
 
-    python docs/results/button-keep-solved/run.py --experiment button --seed 100 \\
-        --iterations 15 --out runs/bkeep-runs/keep/seed100 --cache runs/bkeep
+    python docs/results/button-keep-solved/run.py [--keep-from 8] --experiment button \\
+        --seed 100 --iterations 15 --out runs/bkeep-runs/keep/seed100 --cache runs/bkeep
 
 Every option of ``run_local.py`` is taken as is. The target's optimiser is :class:`KeepSolved`:
 when every sample of a condition succeeded in one iteration and not every sample of the next
 did, the update made from the next's samples is discarded, the condition samples the solved
-policy again, and its step multiplier is halved. Until a condition is solved the run is the
-product's, step for step. It replaces ``common.inproc.ILQG`` (the target's optimiser only: the
-known skills are learned by ``run_ilqg``, untouched) in this process; the product has no such
-option.
+policy again, and its step multiplier is halved; with ``--keep-from K``, only where the next's
+samples are those of iteration K or later (1-based). Until a condition is solved and lost the
+run is the product's, step for step. It replaces ``common.inproc.ILQG`` (the target's
+optimiser only: the known skills are learned by ``run_ilqg``, untouched) in this process; the
+product has no such option.
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ from common.trajopt.policy import LinearGaussianPolicy  # noqa: E402
 class KeepSolved(ILQG):
     """iLQG that goes back to a condition's solved policy when its next policy loses it."""
 
+    keep_from = 1  # the first iteration (1-based) whose lost condition is reverted
+
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         self.solved: dict[int, LinearGaussianPolicy] = {}
@@ -47,7 +50,7 @@ class KeepSolved(ILQG):
             solved = self.solved.pop(m, None)
             if all_ok[m]:
                 self.solved[m] = sampled[m]
-            elif solved is not None:
+            elif solved is not None and self.iteration >= self.keep_from:
                 self._revert(m, solved)
         return log
 
@@ -62,12 +65,19 @@ class KeepSolved(ILQG):
               "is sampled again", flush=True)
 
 
-def _patch() -> None:
+def _add_args(p) -> None:
+    p.add_argument("--keep-from", type=int, default=1,
+                   help="revert only losses seen in this iteration (1-based) or later "
+                        "(default 1: every loss)")
+
+
+def _patch(options) -> None:
+    KeepSolved.keep_from = options.keep_from
     inproc.ILQG = KeepSolved
 
 
 def main() -> int:
-    return run_patched(__file__, __doc__.split("\n\n")[0], _patch)
+    return run_patched(__file__, __doc__.split("\n\n")[0], _patch, _add_args)
 
 
 if __name__ == "__main__":

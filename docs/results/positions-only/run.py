@@ -88,7 +88,7 @@ def learn_on_positions(cfg: RunConfig, data: ProxyData, say=lambda _m: None) -> 
     return _Fit(PositionsOnly(fit.embedding))
 
 
-def _patch() -> None:
+def _patch(_options) -> None:
     inproc.learn_embedding = learn_on_positions
 
 
