@@ -51,22 +51,43 @@ def _ee(trajs: Mapping[int, list[Trajectory]]) -> dict[tuple, np.ndarray]:
     return {(m, n): tr.point("ee")[0][:, :2] for m, ts in trajs.items() for n, tr in enumerate(ts)}
 
 
-def embedding_quality(emb: Embedding, source: Mapping[str, Skill], target: Mapping[str, Skill],
-                      n: int = 3) -> EmbeddingQuality:
-    """Check ``emb`` on ``n`` held-out episodes per condition of every shared proxy skill."""
-    xs, xt, es, et, train_f, train_e = [], [], [], [], [], []
+@dataclass(frozen=True)
+class HeldoutPairs:
+    """Time-paired held-out proxy episodes of two robots, stacked ``[N·T, ·]``: agent states
+    and end-effector positions (x, y), in the same order on both sides."""
+
+    source: np.ndarray
+    target: np.ndarray
+    source_ee: np.ndarray
+    target_ee: np.ndarray
+
+
+def heldout_pairs(source: Mapping[str, Skill], target: Mapping[str, Skill], n: int = 3
+                  ) -> HeldoutPairs:
+    """``n`` fresh episodes per condition of every proxy skill both robots have, paired by
+    (task, condition, episode) and by step."""
+    xs, xt, es, et = [], [], [], []
     for task in sorted(set(source) & set(target)):
         hs, ht = heldout_rollouts(source[task], n), heldout_rollouts(target[task], n)
         s_states, t_states = _agent(hs, source[task]), _agent(ht, target[task])
-        xs += [s_states[k] for k in sorted(s_states)]
-        xt += [t_states[k] for k in sorted(s_states)]
-        es += [_ee(hs)[k] for k in sorted(s_states)]
-        et += [_ee(ht)[k] for k in sorted(s_states)]
-        train_f.append(emb.f(_demo_states(source[task])))
-        train_e.append(_demo_ee(source[task]))
-    xs, xt, es, et = (np.concatenate(a) for a in (xs, xt, es, et))
+        s_ee, t_ee = _ee(hs), _ee(ht)
+        keys = sorted(s_states)
+        xs += [s_states[k] for k in keys]
+        xt += [t_states[k] for k in keys]
+        es += [s_ee[k] for k in keys]
+        et += [t_ee[k] for k in keys]
+    return HeldoutPairs(*(np.concatenate(a) for a in (xs, xt, es, et)))
+
+
+def embedding_quality(emb: Embedding, source: Mapping[str, Skill], target: Mapping[str, Skill],
+                      n: int = 3) -> EmbeddingQuality:
+    """Check ``emb`` on ``n`` held-out episodes per condition of every shared proxy skill."""
+    held = heldout_pairs(source, target, n)
+    xs, xt, es, et = held.source, held.target, held.source_ee, held.target_ee
+    tasks = sorted(set(source) & set(target))
+    f_train = np.concatenate([emb.f(_demo_states(source[task])) for task in tasks])
+    e_train = np.concatenate([_demo_ee(source[task]) for task in tasks])
     align, spread = alignment_report(emb, xs, xt), feature_spread(emb.f(xs))
-    f_train, e_train = np.concatenate(train_f), np.concatenate(train_e)
     probe_s = ridge_probe(f_train, e_train, emb.f(xs), es)
     probe_t = ridge_probe(f_train, e_train, emb.g(xt), et)
     return EmbeddingQuality(align.paired, align.unpaired, align.ratio, spread.total_variance,
