@@ -8,8 +8,8 @@ and whether the rerun's mean success at the report's iterations (5, 10, last) li
 reference's 95% bootstrap interval. Exit status 0 when every common curve lies inside, 1 when
 one does not, 2 when the folders share no curve. When the two folders record different CPUs
 (``report.md``'s ``machine cpu`` lines, or a run's ``config.json``: model name, family and
-model, vector extensions) it says so: runs repeat bit for
-bit only on the same kind of CPU, so across CPUs only the intervals can agree.
+model, vector extensions; compared on what both record) it says so: runs repeat bit for bit
+only on the same kind of CPU, so across CPUs only the intervals can agree.
 """
 
 from __future__ import annotations
