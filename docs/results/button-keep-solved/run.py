@@ -39,7 +39,6 @@ class KeepSolved(ILQG):
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         self.solved: dict[int, LinearGaussianPolicy] = {}
-        self.reverted: list[tuple[int, int]] = []
 
     def update(self, samples: Mapping[int, Sequence[Trajectory]], costs: Mapping[int, Cost],
                sample_s: float = 0.0) -> IterationLog:
@@ -60,7 +59,6 @@ class KeepSolved(ILQG):
         s = self.states[m]
         s.policy, s.previous = solved, None
         s.step_mult = max(self.config.min_step_mult, 0.5 * s.step_mult)
-        self.reverted.append((self.iteration - 1, m))
         print(f"keep-solved: iteration {self.iteration}, condition {m} lost; its solved policy "
               "is sampled again", flush=True)
 
