@@ -14,6 +14,15 @@ source's agent state to the target's hand position (x, y), and the same from the
 position, fitted on two of each condition's three held-out episodes and scored on the third:
 is where the target's hand goes a linear function of the source's state? The known
 skills come from ``--cache`` (learned there when missing, as any run learns them).
+
+With ``--task-policies ROOT`` (a ``python -m common.evaluation --methods shaped`` output, whose
+``runs/shaped/seed<k>/policies.npz`` are the final policies of the target trained on the shaped
+cost of the test task), (d) the same two maps, still fitted on the proxy pairs only, are scored
+on the test task: the source's test demonstrations, paired step by step with five episodes per
+test condition of that target's final policies (the successful ones; episode k with the
+source's demo k mod N of the same condition). Those pairs are not a true correspondence (no
+such thing is recorded), but both maps are scored on the same ones: how much worse does each
+do off the proxy data?
 """
 
 from __future__ import annotations
@@ -33,7 +42,18 @@ from common.embedding.diagnostics import ridge_probe  # noqa: E402
 from common.embedding.pairing import paired_states, time_pairing  # noqa: E402
 from common.embedding_quality import heldout_pairs  # noqa: E402
 from common.experiment import RunConfig  # noqa: E402
-from common.pipeline import embedding_config, proxy_data, proxy_skills  # noqa: E402
+from common.pipeline import (  # noqa: E402
+    agent_states,
+    embedding_config,
+    proxy_data,
+    proxy_skills,
+    source_test_skill,
+)
+from common.trajopt.experiment import config_for  # noqa: E402
+from common.trajopt.io import load_policies  # noqa: E402
+from common.trajopt.sampling import sample_condition  # noqa: E402
+
+TASK_EPISODES = 5
 
 
 def r2(pred: np.ndarray, y: np.ndarray) -> float:
@@ -48,7 +68,25 @@ def halves(y: np.ndarray) -> tuple[slice, slice]:
     return slice(0, d), slice(d, 2 * d)
 
 
-def probe(experiment: str, seed: int, cache: Path) -> dict[str, float]:
+def task_pairs(cfg: RunConfig, policies: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Source test demos and the shaped target's successful test-task episodes, paired by
+    condition, episode (k with demo k mod N) and step: agent states ``[M·T, d_S]``,
+    ``[M·T, d_T]``."""
+    env = cfg.make_env(cfg.spec.target_robot, cfg.spec.test_task)
+    demos, finals = source_test_skill(cfg), load_policies(policies)
+    xs, xt = [], []
+    for m in env.test_conditions:
+        source = agent_states(demos, m)
+        episodes = sample_condition(env, finals[m], m, TASK_EPISODES, cfg.seed + 5000, 0,
+                                    config_for(env).noise_smooth_sigma)
+        for k, tr in enumerate(e for e in episodes if env.success(e)):
+            xs.append(source[k % len(source)])
+            xt.append(tr.X[:, env.agent_slice])
+    return np.concatenate(xs), np.concatenate(xt)
+
+
+def probe(experiment: str, seed: int, cache: Path, task_policies: Path | None = None
+          ) -> dict[str, float]:
     """The figures of the module docstring for one experiment and seed."""
     cfg = RunConfig(experiment=experiment, seed=seed, cache=cache)
     source = proxy_skills(cfg, cfg.spec.source_robot)
@@ -72,6 +110,12 @@ def probe(experiment: str, seed: int, cache: Path) -> dict[str, float]:
     for name, x in (("state", held.source), ("hand", held.source_ee)):
         out[f"hand_r2_from_source_{name}"] = ridge_probe(
             x[fit_rows], held.target_ee[fit_rows], x[~fit_rows], held.target_ee[~fit_rows]).r2
+    if task_policies is not None:
+        ts, tt = task_pairs(cfg, task_policies / "runs" / "shaped" / f"seed{seed}" /
+                            "policies.npz")
+        out["task_pairs"] = float(len(ts) // cfg.T)
+        out["task_linear_r2_positions"] = ridge_probe(xs, xt[:, pos], ts, tt[:, pos]).r2
+        out["task_mlp_r2_positions"] = r2(direct.f(ts)[:, pos], direct.g(tt)[:, pos])
     return out
 
 
@@ -81,12 +125,17 @@ def main() -> None:
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     p.add_argument("--cache", type=Path, required=True, help="the known skills' cache")
     p.add_argument("--out", type=Path, required=True, help="JSON of every figure")
+    p.add_argument("--task-policies", nargs="+", default=None, metavar="EXPERIMENT=ROOT",
+                   help="score the maps on the test task too, against the final policies of "
+                        "ROOT's shaped runs (one per experiment, e.g. pull=runs/shaped-pull)")
     a = p.parse_args()
+    roots = dict(item.split("=", 1) for item in a.task_policies or [])
     results = {}
     for exp in a.experiments:
         results[exp] = {}
         for seed in a.seeds:
-            results[exp][seed] = probe(exp, seed, a.cache)
+            root = Path(roots[exp]) if exp in roots else None
+            results[exp][seed] = probe(exp, seed, a.cache, root)
             print(exp, seed, " ".join(f"{k} {v:.3f}" for k, v in results[exp][seed].items()),
                   flush=True)
     print("| experiment | " + " | ".join(results[a.experiments[0]][a.seeds[0]]) + " |")
