@@ -2,7 +2,7 @@
 
     python docs/results/button-keep-solved/summary.py \\
         --baseline docs/results/button-keep-solved/default.json \\
-        --keep docs/results/button-keep-solved/keep.json
+        --keep docs/results/button-keep-solved/tuning-keep
 
 Each side is a ``variants.py``-style JSON (``success_rate`` by seed) or a folder of
 ``seed<k>/results.json``. Prints, over the seeds both hold, the mean success at iterations 7,
