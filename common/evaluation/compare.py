@@ -4,12 +4,15 @@
 
 For every curve (``runs/<curve>/seed<k>/results.json``) present in both folders it prints how
 many seeds' success curves are identical, the largest difference of one iteration's success,
-and whether the rerun's mean success at the report's iterations (5, 10, last) lies inside the
-reference's 95% bootstrap interval. Exit status 0 when every common curve lies inside, 1 when
-one does not, 2 when the folders share no curve. When the two folders record different CPUs
-(``report.md``'s ``machine cpu`` lines, or a run's ``config.json``: model name, family and
-model, vector extensions; compared on what both record) it says so: runs repeat bit for bit
-only on the same kind of CPU, so across CPUs only the intervals can agree.
+and whether the two agree within noise at the report's iterations (5, 10, last): the 95%
+bootstrap interval of the rerun's success minus the reference's, paired by seed, holds 0. (A
+paired difference, not the reference's own interval: where every reference seed is at 1.00 that
+interval has width 0, and a single missed episode elsewhere would leave it.) Exit status 0 when
+every common curve agrees, 1 when one does not, 2 when the folders share no curve. When the two
+folders record different CPUs (``report.md``'s ``machine cpu`` lines, or a run's
+``config.json``: model name, family and model, vector extensions; compared on what both
+record) it says so: runs repeat bit for bit only on the same kind of CPU, so across CPUs they
+can agree only within noise.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from common.evaluation.environment import parse_machine_lines
-from common.evaluation.stats import Summary, summarize
+from common.evaluation.stats import AT_ITERATIONS, bootstrap_ci
 from common.results import RunResults, load_results
 
 
@@ -30,7 +33,7 @@ from common.results import RunResults, load_results
 class CurveComparison:
     """One curve of two reports: ``seeds`` in common, how many are ``identical``, the largest
     per-iteration difference ``max_diff``, and the iterations (1-based; -1 the last) where the
-    rerun's mean lies ``outside`` the reference's interval."""
+    paired difference's interval leaves 0 (``outside``)."""
 
     name: str
     seeds: tuple[int, ...]
@@ -52,9 +55,14 @@ def load_runs(report: Path) -> dict[str, dict[int, RunResults]]:
     return out
 
 
-def _outside(ref: Summary, new: Summary) -> tuple[int, ...]:
-    return tuple(k for k, iv in ref.at.items()
-                 if k in new.at and not iv.lo - 1e-9 <= new.at[k].mean <= iv.hi + 1e-9)
+def _outside(ref: np.ndarray, new: np.ndarray) -> tuple[int, ...]:
+    """The report's iterations (``AT_ITERATIONS`` and -1, the last) at which the 95% interval of
+    ``new - ref`` (``[seeds, iterations]``, paired by seed) does not hold 0."""
+    n = ref.shape[1]
+    at = [k for k in AT_ITERATIONS if k <= n] + [-1]
+    cols = [n - 1 if k == -1 else k - 1 for k in at]
+    _, lo, hi = bootstrap_ci(new[:, cols] - ref[:, cols])
+    return tuple(k for k, a, b in zip(at, lo, hi, strict=True) if not a - 1e-9 <= 0.0 <= b + 1e-9)
 
 
 def compare_curve(name: str, ref: dict[int, RunResults],
@@ -66,9 +74,7 @@ def compare_curve(name: str, ref: dict[int, RunResults],
     if a.shape != b.shape:
         raise ValueError(f"{name}: the reports ran different numbers of iterations")
     identical = int(sum(np.array_equal(x, y) for x, y in zip(a, b, strict=True)))
-    sa = summarize(name, [ref[s] for s in seeds])
-    sb = summarize(name, [new[s] for s in seeds])
-    return CurveComparison(name, seeds, identical, float(np.abs(a - b).max()), _outside(sa, sb))
+    return CurveComparison(name, seeds, identical, float(np.abs(a - b).max()), _outside(a, b))
 
 
 def compare_reports(reference: Path, rerun: Path) -> list[CurveComparison]:
@@ -110,7 +116,7 @@ def cpu_difference(a: dict[str, str], b: dict[str, str]) -> str | None:
 
 def format_comparison(rows: list[CurveComparison]) -> str:
     """A Markdown table of the comparisons."""
-    lines = ["| curve | seeds | identical curves | max Δ success | inside the intervals |",
+    lines = ["| curve | seeds | identical curves | max Δ success | paired Δ holds 0 |",
              "|---|---|---|---|---|"]
     for r in rows:
         where = "yes" if r.reproduced else "no (at " + ", ".join(
@@ -134,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
     differ = cpu_difference(recorded_cpu(ns.reference), recorded_cpu(ns.rerun))
     if differ is not None:
         print(f"\nMade on different CPUs ({differ}): identical curves are not "
-              "expected, only the intervals can agree.")
+              "expected, only agreement within noise.")
     return 0 if all(r.reproduced for r in rows) else 1
 
 

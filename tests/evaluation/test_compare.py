@@ -30,12 +30,31 @@ def test_an_identical_rerun_is_reproduced(tmp_path):
     assert main([str(ref), str(new)]) == 0
 
 
-def test_a_rerun_shifted_outside_the_intervals_is_caught(tmp_path):
+def test_a_rerun_shifted_on_every_seed_is_caught(tmp_path):
     ref, new = _report(tmp_path / "a"), _report(tmp_path / "b", shift=0.3)
     [row] = compare_reports(ref, new)
     assert row.identical == 0 and abs(row.max_diff - 0.3) < 1e-9
     assert 5 in row.outside and 10 in row.outside and not row.reproduced
     assert main([str(ref), str(new)]) == 1
+
+
+def test_one_miss_against_a_reference_all_at_one_agrees_within_noise(tmp_path):
+    """Every reference seed at 1.00 gives an interval of width 0; one rerun seed a little
+    lower is noise, not a failure to reproduce. Every seed lower is not."""
+    full = [0.0, 0.5, 0.9, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+    ref, one, every = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    for s in range(5):
+        save_results(RunResults("button", "ifs", "time", s, full, 20, 1.0),
+                     ref / "runs" / "ifs-time" / f"seed{s}")
+        miss = [*full[:9], 0.75] if s == 2 else full
+        save_results(RunResults("button", "ifs", "time", s, miss, 20, 1.0),
+                     one / "runs" / "ifs-time" / f"seed{s}")
+        save_results(RunResults("button", "ifs", "time", s, [*full[:9], 0.9], 20, 1.0),
+                     every / "runs" / "ifs-time" / f"seed{s}")
+    [row] = compare_reports(ref, one)
+    assert row.identical == 4 and row.reproduced
+    [row] = compare_reports(ref, every)
+    assert row.outside == (10, -1) and not row.reproduced
 
 
 def test_only_common_seeds_count_and_disjoint_reports_say_so(tmp_path, capsys):
