@@ -7,7 +7,8 @@ several roots may be given: a setting's seeds are gathered from all of them, a s
 root replacing the same seed of the same name in an earlier one) and prints a
 Markdown table: per setting, the seeds, the mean success at the given iterations and the AUC
 with 95% bootstrap intervals over seeds, and the AUC difference to the baseline paired by seed;
-``--plot PNG`` also draws the settings' mean curves.
+``--plot PNG`` also draws the settings' mean curves; ``--seeds`` keeps only the runs of the
+seeds it names (a block of fresh seeds, say, beside the whole).
 Only the seeds every setting ran are used, so that the rows compare like with like; seeds
 missing somewhere are named.
 """
@@ -41,6 +42,16 @@ def load_settings(roots: Sequence[Path]) -> dict[str, dict[int, RunResults]]:
             if runs:
                 out.setdefault(folder.name, {}).update(runs)
     return out
+
+
+def select_seeds(settings: dict[str, dict[int, RunResults]],
+                 seeds: Sequence[int]) -> dict[str, dict[int, RunResults]]:
+    """Each setting's runs of ``seeds`` only (ValueError naming any seed that no setting ran,
+    so that a mistyped seed is not silently left out)."""
+    ran = set().union(*(set(runs) for runs in settings.values()))
+    if unknown := sorted(set(seeds) - ran):
+        raise ValueError(f"no setting ran seeds {unknown}")
+    return {name: {s: r for s, r in runs.items() if s in seeds} for name, runs in settings.items()}
 
 
 def common_seeds(settings: dict[str, dict[int, RunResults]]) -> list[int]:
@@ -105,6 +116,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="iterations (1-based) whose mean success is shown (default 10 15)")
     p.add_argument("--only", nargs="+", default=None,
                    help="the settings to show, in this order (default: every one found)")
+    p.add_argument("--seeds", nargs="+", type=int, default=None,
+                   help="use only the runs of these seeds (default: every seed found)")
     p.add_argument("--plot", type=Path, default=None, metavar="PNG",
                    help="also draw the settings' mean success curves (95%% bands) into PNG")
     a = p.parse_args(argv)
@@ -115,6 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     if a.only:
         settings = {name: settings[name] for name in a.only}
     try:
+        if a.seeds:
+            settings = select_seeds(settings, a.seeds)
         print(variants_table(settings, a.baseline, a.at), end="")
         if a.plot is not None:
             plot_variants(settings, a.plot)

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from common.evaluation.variants import load_settings, main, variants_table
+from common.evaluation.variants import load_settings, main, select_seeds, variants_table
 from common.results import RunResults, save_results
 
 
@@ -61,3 +61,22 @@ def test_plot_draws_the_curves_of_the_settings_shown(tmp_path: Path) -> None:
     png = tmp_path / "variants.png"
     assert main([str(tmp_path / "runs"), "--baseline", "a", "--at", "2", "--plot", str(png)]) == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
+
+
+def test_seeds_keeps_only_the_named_seeds_and_refuses_an_unknown_one(tmp_path: Path,
+                                                                    capsys) -> None:
+    for seed, level in ((0, 0.0), (1, 0.5), (2, 1.0)):
+        _write(tmp_path / "all", "a", seed, [level])
+        _write(tmp_path / "all", "b", seed, [level])
+    for seed, level in ((1, 0.5), (2, 1.0)):
+        _write(tmp_path / "some", "a", seed, [level])
+        _write(tmp_path / "some", "b", seed, [level])
+    chosen = select_seeds(load_settings([tmp_path / "all"]), [1, 2])
+    assert sorted(chosen["a"]) == [1, 2] and sorted(chosen["b"]) == [1, 2]
+    assert main([str(tmp_path / "all"), "--baseline", "a", "--at", "1", "--seeds", "1", "2"]) == 0
+    picked = capsys.readouterr().out
+    assert main([str(tmp_path / "some"), "--baseline", "a", "--at", "1"]) == 0
+    assert picked == capsys.readouterr().out            # as if only seeds 1 and 2 had run
+    assert "| 2 | 0.75 [" in picked
+    assert main([str(tmp_path / "all"), "--baseline", "a", "--seeds", "1", "7"]) == 2
+    assert "no setting ran seeds [7]" in capsys.readouterr().err
