@@ -10,7 +10,8 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from common import inproc
+from common import inproc, pipeline
+from common.embedding.factory import EmbeddingConfig
 from common.experiment import RunConfig, add_run_args, run_config_from_args
 from common.results import RunResults
 
@@ -28,6 +29,17 @@ def run_script(cfg: RunConfig, script: str | Path) -> RunResults:
     ``__file__``) invoked with this process's arguments."""
     return inproc.run_inproc(cfg, say=lambda msg: print(msg, flush=True),
                              command=script_command(script))
+
+
+def patch_embedding_config(change: Callable[[EmbeddingConfig], EmbeddingConfig]) -> None:
+    """Make this process's runs fit their method with ``change(c)`` of the settings ``c`` the
+    product would give it (:func:`common.pipeline.embedding_config`)."""
+    product = pipeline.embedding_config
+
+    def embedding_config(cfg: RunConfig) -> EmbeddingConfig:
+        return change(product(cfg))
+
+    pipeline.embedding_config = embedding_config
 
 
 def run_patched(script: str | Path, description: str,

@@ -3,12 +3,14 @@
 import os
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
-from common import inproc
-from common.scripts import run_patched, run_script, script_command
+from common import inproc, pipeline
+from common.experiment import RunConfig
+from common.scripts import patch_embedding_config, run_patched, run_script, script_command
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = sorted(p for p in (ROOT / "docs/results").glob("*/run.py"))
@@ -52,6 +54,17 @@ def test_run_patched_parses_the_run_options_then_patches_then_runs(monkeypatch):
     assert order == [("patch", 2), ("run", 7, "pull",
                                     "python docs/results/button-keep-solved/run.py "
                                     "--experiment pull --seed 7 --extra 2")]
+
+
+def test_patch_embedding_config_changes_the_products_settings_and_keeps_the_rest(monkeypatch):
+    monkeypatch.setattr(pipeline, "embedding_config", pipeline.embedding_config)  # restored after
+    cfg = RunConfig(experiment="pull")
+    before = pipeline.embedding_config(cfg)
+    patch_embedding_config(lambda c: replace(c, ifs=replace(c.ifs, feature_dim=3)))
+    after = pipeline.embedding_config(cfg)
+    assert after.ifs.feature_dim == 3 != before.ifs.feature_dim
+    assert after == replace(before, ifs=replace(before.ifs, feature_dim=3))
+    assert after.members == before.members == 3     # pull's own settings still come through
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.parent.name)

@@ -34,8 +34,9 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from common import inproc, pipeline  # noqa: E402
+from common import inproc  # noqa: E402
 from common.experiment import ALIGNMENTS, METHODS, RunConfig  # noqa: E402
+from common.scripts import patch_embedding_config  # noqa: E402
 
 TUNING_SEEDS = (100, 101, 102, 103, 105, 106, 107, 108, 109)
 ITERATIONS = {"pull": 20, "button": 15}
@@ -44,14 +45,9 @@ ITERATIONS = {"pull": 20, "button": 15}
 def _install(ilqg: dict, ifs: dict) -> None:
     """Patch the target's optimiser settings and the embedding's settings in this process
     (a worker's initializer: once per process, so the patches never stack)."""
-    target_config, embedding_config = RunConfig.ilqg, pipeline.embedding_config
+    target_config = RunConfig.ilqg
     RunConfig.ilqg = lambda self, env: replace(target_config(self, env), **ilqg)
-
-    def with_ifs(cfg: RunConfig):
-        base = embedding_config(cfg)
-        return replace(base, ifs=replace(base.ifs, **ifs))
-
-    pipeline.embedding_config = with_ifs
+    patch_embedding_config(lambda c: replace(c, ifs=replace(c.ifs, **ifs)))
 
 
 @dataclass(frozen=True)
