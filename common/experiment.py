@@ -19,6 +19,8 @@ from common.trajopt.algorithm import ILQGConfig
 from common.trajopt.experiment import config_for
 
 METHODS = (*EMBEDDING_METHODS, "shaped")
+CANONICAL_METHODS = ("cca", "kcca-linear", "kcca-quad", "kcca-rbf")
+"""The methods whose embedding is canonical directions, and so read ``RunConfig.cca_dim``."""
 ALIGNMENTS = ("time", "dtw")
 TRANSFER_SCALES = ("unit", "raw")
 
@@ -110,6 +112,9 @@ class RunConfig:
         velocity_weight: scale, in (0, 1], of the velocity half of each agent state relative to
             the positions' after the embedding's per-dimension normalisation (default: the
             experiment's).
+        cca_dim: canonical directions that cca and kcca-* keep, the most correlated first
+            (default: all of them, min(d_S, d_T), 6 on both experiments; the paper does not
+            say; other methods ignore it).
         out: output folder for results.json and curve.png.
         cache: folder caching learned skills across runs.
     """
@@ -133,6 +138,7 @@ class RunConfig:
     embedding_epochs: int = 200
     embedding_members: int | None = None
     velocity_weight: float | None = None
+    cca_dim: int | None = None
     out: Path = Path("runs/latest")
     cache: Path = Path("runs/cache")
 
@@ -147,6 +153,8 @@ class RunConfig:
             raise ValueError(f"decay_from must be >= 0, got {self.decay_from}")
         if self.embedding_members is not None and self.embedding_members < 1:
             raise ValueError(f"embedding_members must be >= 1, got {self.embedding_members}")
+        if self.cca_dim is not None and self.cca_dim < 1:
+            raise ValueError(f"cca_dim must be >= 1, got {self.cca_dim}")
         check_min_gain(self.dtw_min_gain)
         if self.velocity_weight is not None:
             check_velocity_weight(self.velocity_weight)
@@ -168,6 +176,12 @@ class RunConfig:
     def velocities(self) -> float:
         """The velocity weight of the embedding's input (the option, else the experiment's)."""
         return self.spec.velocity_weight if self.velocity_weight is None else self.velocity_weight
+
+    @property
+    def canonical_directions(self) -> int | None:
+        """``cca_dim`` where the method reads it (CANONICAL_METHODS), else None: a run of
+        another method is the same run whatever ``cca_dim`` says."""
+        return self.cca_dim if self.method in CANONICAL_METHODS else None
 
     @property
     def alpha_schedule(self) -> AlphaSchedule:
@@ -245,8 +259,8 @@ def add_alpha_args(parser: argparse.ArgumentParser) -> None:
 
 
 def add_embedding_args(parser: argparse.ArgumentParser) -> None:
-    """``--dtw-band``, ``--dtw-min-gain``, ``--embedding-members``, ``--velocity-weight``:
-    the embedding options shared by every command."""
+    """``--dtw-band``, ``--dtw-min-gain``, ``--embedding-members``, ``--velocity-weight``,
+    ``--cca-dim``: the embedding options shared by every command."""
     h, d = _field_help(), RunConfig()
     parser.add_argument("--dtw-band", dest="dtw_band", type=_band, default=d.dtw_band,
                         help=f"{h['dtw_band']} (default {d.dtw_band})")
@@ -259,6 +273,7 @@ def add_embedding_args(parser: argparse.ArgumentParser) -> None:
         parser.add_argument("--" + name.replace("_", "-"), dest=name, type=kind, default=None,
                             help=h[name].replace("the experiment's)",
                                                  f"the experiment's: {default})"))
+    parser.add_argument("--cca-dim", dest="cca_dim", type=int, default=None, help=h["cca_dim"])
 
 
 def _band(text: str) -> int | None:
@@ -279,6 +294,6 @@ def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
     return RunConfig(**kwargs)
 
 
-__all__ = ["ALIGNMENTS", "EXPERIMENTS", "METHODS", "TRANSFER_SCALES", "AlphaSchedule",
-           "ExperimentSpec", "RunConfig", "add_embedding_args", "add_run_args",
+__all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "EXPERIMENTS", "METHODS", "TRANSFER_SCALES",
+           "AlphaSchedule", "ExperimentSpec", "RunConfig", "add_embedding_args", "add_run_args",
            "run_config_from_args"]

@@ -31,7 +31,6 @@ from common.embedding import (
     time_pairing,
     transfer_cost,
 )
-from common.embedding.baselines import DirectConfig
 from common.envs import make_env
 from common.envs.env import Env
 from common.experiment import RunConfig
@@ -99,11 +98,15 @@ def proxy_data(cfg: RunConfig, source: Mapping[str, Skill], target: Mapping[str,
 
 def embedding_config(cfg: RunConfig) -> EmbeddingConfig:
     """Method settings of this run: epochs from the options, the number of ensemble members,
-    the velocities' weight in the input. DTW's rounds are :func:`learn_embedding`'s, for every
-    method alike, so each fit trains on the pairs it is given."""
-    return EmbeddingConfig(ifs=IFSConfig(epochs=cfg.embedding_epochs),
-                           direct=replace(DirectConfig(), epochs=cfg.embedding_epochs),
-                           members=cfg.members, velocity_weight=cfg.velocities)
+    the velocities' weight in the input, the canonical directions CCA and KCCA keep. DTW's
+    rounds are :func:`learn_embedding`'s, for every method alike, so each fit trains on the
+    pairs it is given."""
+    base = EmbeddingConfig()
+    return replace(base, ifs=IFSConfig(epochs=cfg.embedding_epochs),
+                   direct=replace(base.direct, epochs=cfg.embedding_epochs),
+                   cca=replace(base.cca, feature_dim=cfg.canonical_directions),
+                   kcca=replace(base.kcca, feature_dim=cfg.canonical_directions),
+                   members=cfg.members, velocity_weight=cfg.velocities)
 
 
 def learn_embedding(cfg: RunConfig, data: ProxyData, say: Say = _quiet) -> FitResult:
@@ -215,4 +218,5 @@ def run_results(cfg: RunConfig, env: Env, logs: Sequence[IterationLog], wall_s: 
         command=command, extra={"cost": [lg.cost for lg in logs],
                                 "proxies": list(cfg.proxy_tasks), "mode": mode,
                                 "embedding_members": cfg.members,
-                                "velocity_weight": cfg.velocities})
+                                "velocity_weight": cfg.velocities,
+                                "cca_dim": cfg.canonical_directions})

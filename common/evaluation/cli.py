@@ -65,7 +65,7 @@ def sweep_from_args(ns: argparse.Namespace) -> SweepConfig:
                      transfer_scale=ns.transfer_scale, dtw_band=ns.dtw_band,
                      dtw_min_gain=ns.dtw_min_gain,
                      embedding_members=ns.embedding_members,
-                     velocity_weight=ns.velocity_weight, cache=ns.cache,
+                     velocity_weight=ns.velocity_weight, cca_dim=ns.cca_dim, cache=ns.cache,
                      **sizes)
     out = ns.out or Path("docs/results") / ns.experiment
     return SweepConfig(ns.experiment, tuple(ns.methods), tuple(ns.alignments), ns.ablation,

@@ -49,6 +49,7 @@ def config_record(cfg: RunConfig) -> dict:
     record["proxies"] = list(cfg.proxy_tasks)
     record["embedding_members"] = cfg.members
     record["velocity_weight"] = cfg.velocities
+    record["cca_dim"] = cfg.canonical_directions
     record["code"] = code_fingerprint(RUN_CODE)
     record["versions"] = package_versions(RESULT_PACKAGES)
     return record

@@ -248,7 +248,7 @@ def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
     bar = BAR_ITERATION[sweep.experiment]
     base = ", ".join(f"{k}={v}" for k, v in asdict(sweep.base).items()
                      if k not in ("experiment", "method", "alignment", "proxies", "seed", "out",
-                                  "cache", "embedding_members", "velocity_weight"))
+                                  "cache", "embedding_members", "velocity_weight", "cca_dim"))
     counts = {s: sum(o.status == s for o in outcomes) for s in ("ran", "reused", "failed",
                                                                   "missing")}
     lines = [f"# Evaluation: {sweep.experiment}", "",
@@ -264,6 +264,7 @@ def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
              f"- transfer weight: {describe_schedule(sweep.base.alpha_schedule)}",
              f"- embedding members: {sweep.base.members}",
              f"- velocity weight of the embedding's input: {sweep.base.velocities:g}",
+             f"- canonical directions of cca and kcca-*: {sweep.base.cca_dim or 'all'}",
              f"- intervals: 95% percentile bootstrap over seeds ({BOOTSTRAP_DRAWS} draws, "
              f"generator seed {BOOTSTRAP_SEED}); iterations to a level are read off the mean "
              "curve; AUC is the mean success over the iterations (1 = success throughout); wall "

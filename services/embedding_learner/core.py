@@ -57,8 +57,10 @@ def fit_tag(cfg: RunConfig) -> str:
         band += f"-g{cfg.dtw_min_gain:g}"
     members = "" if cfg.members == 1 else f"-k{cfg.members}"
     velocities = "" if cfg.velocities == 1 else f"-v{cfg.velocities:g}"
+    k = cfg.canonical_directions
+    directions = "" if k is None else f"-c{k}"
     return (f"{cfg.method}-{cfg.alignment}-e{cfg.embedding_epochs}-r{cfg.dtw_rounds}{band}"
-            f"{members}{velocities}-s{cfg.seed}-{'+'.join(cfg.proxy_tasks)}")
+            f"{members}{velocities}{directions}-s{cfg.seed}-{'+'.join(cfg.proxy_tasks)}")
 
 
 def _file_name(trajectory_id: str) -> str:

@@ -112,6 +112,7 @@ def test_report_has_its_files_and_columns(report):
                    f"- embedding members: {EXPERIMENTS['pull'].embedding_members}\n",
                    f"- velocity weight of the embedding's input: "
                    f"{EXPERIMENTS['pull'].velocity_weight:g}\n",
+                   "- canonical directions of cca and kcca-*: all\n",
                    "## Per seed", "| curve | seed 0 | seed 1 |"):
         assert needle in text
 
