@@ -10,6 +10,7 @@ import pytest
 
 from common import inproc, pipeline
 from common.experiment import RunConfig
+from common.results import load_results
 from common.scripts import patch_embedding_config, run_patched, run_script, script_command
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -74,3 +75,39 @@ def test_every_experiment_script_starts_and_explains_itself(script):
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert "--experiment" in out.stdout and "--seed" in out.stdout
+
+
+# The scripts whose runs this code can make, with the options of their own a short run needs,
+# and the ones written against code since removed, which stop saying which commit to check out.
+RUNS_HERE = {
+    "button-keep-solved": ["--experiment", "button", "--keep-from", "1"],
+    "dtw-rate": ["--experiment", "button", "--alignment", "dtw", "--gamma", "1.5"],
+    "early-weight": ["--experiment", "pull", "--early-weight", "3", "--early-fraction", "0.3"],
+    "ifs-feature-dim": ["--experiment", "pull", "--feature-dim", "3"],
+    "oracle-features": ["--experiment", "pull"],
+    "positions-only": ["--experiment", "pull"],
+    "via-proxy": ["--experiment", "pull"],
+}
+OLD_CODE_ONLY = ("dtw-epochs", "dtw-refit")
+TINY = ["--T", "20", "--samples", "2", "--skill-iterations", "1", "--iterations", "1",
+        "--embedding-epochs", "2"]
+
+
+def test_every_script_is_either_runnable_here_or_known_to_need_old_code():
+    assert {p.parent.name for p in SCRIPTS} == set(RUNS_HERE) | set(OLD_CODE_ONLY)
+
+
+@pytest.mark.parametrize("name", sorted(RUNS_HERE))
+def test_each_runnable_script_makes_a_short_run(name, tmp_path_factory):
+    """A script that only explains itself can still fail at its first run (one did, when the
+    product began reading a fit's pairing): run each for one tiny iteration."""
+    cache = tmp_path_factory.getbasetemp() / "script-skills"    # shared: skills learned once
+    out = tmp_path_factory.mktemp(name)
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
+    done = subprocess.run([sys.executable, str(ROOT / "docs/results" / name / "run.py"),
+                           *RUNS_HERE[name], *TINY, "--out", str(out), "--cache", str(cache)],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    results = load_results(out / "results.json")
+    assert results.experiment == RUNS_HERE[name][1] and len(results.success_rate) == 1
+    assert results.command.startswith(f"python docs/results/{name}/run.py ")

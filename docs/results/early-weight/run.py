@@ -23,8 +23,7 @@ import numpy as np  # noqa: E402
 
 from common import pipeline  # noqa: E402
 from common.costs import Cost, CostExpansion  # noqa: E402
-from common.experiment import add_run_args, run_config_from_args  # noqa: E402
-from common.scripts import run_script  # noqa: E402
+from common.scripts import run_patched  # noqa: E402
 from common.trajectory import Trajectory  # noqa: E402
 
 
@@ -42,23 +41,24 @@ class EarlyWeighted:
                              w[:, None, None] * e.lux)
 
 
-def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def _add_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--early-weight", type=float, required=True)
     p.add_argument("--early-fraction", type=float, required=True)
-    add_run_args(p)
-    ns = p.parse_args()
+
+
+def _patch(ns: argparse.Namespace) -> None:
     if ns.early_weight <= 0 or not 0 < ns.early_fraction <= 1:
-        p.error("--early-weight must be > 0 and --early-fraction in (0, 1]")
+        sys.exit("--early-weight must be > 0 and --early-fraction in (0, 1]")
     product = pipeline.transfer_cost
 
     def transfer_cost(*args, **kwargs):
         return EarlyWeighted(product(*args, **kwargs), ns.early_weight, ns.early_fraction)
 
     pipeline.transfer_cost = transfer_cost
-    cfg = run_config_from_args(ns)
-    run_script(cfg, __file__)
-    return 0
+
+
+def main() -> int:
+    return run_patched(__file__, __doc__.split("\n\n")[0], _patch, _add_args)
 
 
 if __name__ == "__main__":

@@ -33,10 +33,12 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from common import inproc  # noqa: E402
+from common.embedding.data import ProxyData  # noqa: E402
 from common.embedding.embedding import _numpy_apply  # noqa: E402
+from common.embedding.pairing import Pairing, time_pairing  # noqa: E402
 from common.envs import make_env  # noqa: E402
-from common.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
-from common.scripts import run_script  # noqa: E402
+from common.experiment import RunConfig, run_config_from_args  # noqa: E402
+from common.scripts import run_patched  # noqa: E402
 
 SAMPLES = 20000
 STEPS = 4000
@@ -119,7 +121,11 @@ class OracleEmbedding:
 
 @dataclass(frozen=True)
 class _Fit:
+    """What ``run_inproc`` reads of a fit. The oracle trains on no pairs; ``pairing`` is the
+    proxy data's time pairing, so the results record what a time-aligned run records."""
+
     embedding: OracleEmbedding
+    pairing: Pairing
 
 
 def oracle(cfg: RunConfig) -> OracleEmbedding:
@@ -139,14 +145,17 @@ def oracle(cfg: RunConfig) -> OracleEmbedding:
     return OracleEmbedding(maps[0], maps[1], dims[0], dims[1])
 
 
+def _patch(ns: argparse.Namespace) -> None:
+    emb = oracle(run_config_from_args(ns))
+
+    def learn_embedding(cfg: RunConfig, data: ProxyData, say=None) -> _Fit:
+        return _Fit(emb, time_pairing(data, cfg.proxy_tasks))
+
+    inproc.learn_embedding = learn_embedding
+
+
 def main() -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    add_run_args(p)
-    cfg = run_config_from_args(p.parse_args())
-    emb = oracle(cfg)
-    inproc.learn_embedding = lambda *args, **kwargs: _Fit(emb)
-    run_script(cfg, __file__)
-    return 0
+    return run_patched(__file__, __doc__.split("\n\n")[0], _patch)
 
 
 if __name__ == "__main__":

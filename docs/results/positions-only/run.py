@@ -30,6 +30,7 @@ import torch  # noqa: E402
 from common import inproc, pipeline  # noqa: E402
 from common.embedding.data import ProxyData  # noqa: E402
 from common.embedding.embedding import FitResult, MappedEmbedding, _numpy_apply  # noqa: E402
+from common.embedding.pairing import Pairing  # noqa: E402
 from common.experiment import RunConfig  # noqa: E402
 from common.scripts import run_patched  # noqa: E402
 
@@ -72,7 +73,10 @@ class PositionsOnly:
 
 @dataclass(frozen=True)
 class _Fit:
+    """What ``run_inproc`` reads of a fit: the wrapped embedding and the fit's final pairing."""
+
     embedding: PositionsOnly
+    pairing: Pairing
 
 
 def _halves(trajs: dict) -> dict:
@@ -85,7 +89,7 @@ def learn_on_positions(cfg: RunConfig, data: ProxyData, say=lambda _m: None) -> 
                      data.target_robot)
     fit: FitResult = pipeline.learn_embedding(replace(cfg, velocity_weight=1.0), half, say)
     say(f"embedding input: positions only ({half.source_dim} + {half.target_dim} dims)")
-    return _Fit(PositionsOnly(fit.embedding))
+    return _Fit(PositionsOnly(fit.embedding), fit.pairing)
 
 
 def _patch(_options) -> None:
