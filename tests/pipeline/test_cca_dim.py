@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from common.embedding.data import ProxyData, TrajKey
+from common.evaluation.cli import parse_args, sweep_from_args
 from common.evaluation.execute import config_record
 from common.experiment import CANONICAL_METHODS, RunConfig, add_run_args, run_config_from_args
 from common.pipeline import embedding_config, learn_embedding
@@ -46,6 +47,9 @@ def test_the_command_line_option_reaches_the_run():
     assert run_config_from_args(p.parse_args(["--method", "cca"])).cca_dim is None
     cfg = run_config_from_args(p.parse_args(["--method", "kcca-quad", "--cca-dim", "3"]))
     assert cfg.canonical_directions == 3
+    sweep = sweep_from_args(parse_args(["--experiment", "pull", "--methods", "cca", "ifs",
+                                        "--cca-dim", "4"]))
+    assert sweep.base.cca_dim == 4
 
 
 def test_the_fit_keeps_that_many_directions():
