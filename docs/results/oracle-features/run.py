@@ -34,8 +34,8 @@ import torch  # noqa: E402
 
 from common import inproc  # noqa: E402
 from common.embedding.data import ProxyData  # noqa: E402
-from common.embedding.embedding import _numpy_apply  # noqa: E402
-from common.embedding.pairing import Pairing, time_pairing  # noqa: E402
+from common.embedding.embedding import FitResult, _numpy_apply  # noqa: E402
+from common.embedding.pairing import time_pairing  # noqa: E402
 from common.envs import make_env  # noqa: E402
 from common.experiment import RunConfig, run_config_from_args  # noqa: E402
 from common.scripts import run_patched  # noqa: E402
@@ -119,15 +119,6 @@ class OracleEmbedding:
         raise NotImplementedError("the oracle is not sent anywhere")
 
 
-@dataclass(frozen=True)
-class _Fit:
-    """What ``run_inproc`` reads of a fit. The oracle trains on no pairs; ``pairing`` is the
-    proxy data's time pairing, so the results record what a time-aligned run records."""
-
-    embedding: OracleEmbedding
-    pairing: Pairing
-
-
 def oracle(cfg: RunConfig) -> OracleEmbedding:
     """Fit both robots' maps (and print their held-out error)."""
     maps, dims = [], []
@@ -148,8 +139,10 @@ def oracle(cfg: RunConfig) -> OracleEmbedding:
 def _patch(ns: argparse.Namespace) -> None:
     emb = oracle(run_config_from_args(ns))
 
-    def learn_embedding(cfg: RunConfig, data: ProxyData, say=None) -> _Fit:
-        return _Fit(emb, time_pairing(data, cfg.proxy_tasks))
+    def learn_embedding(cfg: RunConfig, data: ProxyData, say=None) -> FitResult:
+        """The oracle, fitted on no pairs; the fit records the proxy data's time pairing, as a
+        time-aligned run's does."""
+        return FitResult(emb, time_pairing(data, cfg.proxy_tasks))
 
     inproc.learn_embedding = learn_embedding
 

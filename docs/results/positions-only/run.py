@@ -30,7 +30,6 @@ import torch  # noqa: E402
 from common import inproc, pipeline  # noqa: E402
 from common.embedding.data import ProxyData  # noqa: E402
 from common.embedding.embedding import FitResult, MappedEmbedding, _numpy_apply  # noqa: E402
-from common.embedding.pairing import Pairing  # noqa: E402
 from common.experiment import RunConfig  # noqa: E402
 from common.scripts import run_patched  # noqa: E402
 
@@ -71,25 +70,17 @@ class PositionsOnly:
         raise NotImplementedError("a diagnostic's embedding is not sent anywhere")
 
 
-@dataclass(frozen=True)
-class _Fit:
-    """What ``run_inproc`` reads of a fit: the wrapped embedding and the fit's final pairing."""
-
-    embedding: PositionsOnly
-    pairing: Pairing
-
-
 def _halves(trajs: dict) -> dict:
     return {k: np.ascontiguousarray(v[:, : v.shape[1] // 2]) for k, v in trajs.items()}
 
 
-def learn_on_positions(cfg: RunConfig, data: ProxyData, say=lambda _m: None) -> _Fit:
+def learn_on_positions(cfg: RunConfig, data: ProxyData, say=lambda _m: None) -> FitResult:
     """The run's own embedding fit, on the position halves of the proxy demos."""
     half = ProxyData(_halves(data.source), _halves(data.target), data.source_robot,
                      data.target_robot)
     fit: FitResult = pipeline.learn_embedding(replace(cfg, velocity_weight=1.0), half, say)
     say(f"embedding input: positions only ({half.source_dim} + {half.target_dim} dims)")
-    return _Fit(PositionsOnly(fit.embedding), fit.pairing)
+    return replace(fit, embedding=PositionsOnly(fit.embedding))
 
 
 def _patch(_options) -> None:
