@@ -88,7 +88,7 @@ RUNS_HERE = {
     "positions-only": ["--experiment", "pull"],
     "via-proxy": ["--experiment", "pull"],
 }
-OLD_CODE_ONLY = ("dtw-epochs", "dtw-refit")
+OLD_CODE_ONLY = {"dtw-epochs": ["--dtw-epochs", "5"], "dtw-refit": []}
 TINY = ["--T", "20", "--samples", "2", "--skill-iterations", "1", "--iterations", "1",
         "--embedding-epochs", "2"]
 
@@ -97,17 +97,31 @@ def test_every_script_is_either_runnable_here_or_known_to_need_old_code():
     assert {p.parent.name for p in SCRIPTS} == set(RUNS_HERE) | set(OLD_CODE_ONLY)
 
 
+def _short_run(name: str, options: list[str], out: Path,
+               tmp_path_factory) -> subprocess.CompletedProcess:
+    cache = tmp_path_factory.getbasetemp() / "script-skills"    # shared: skills learned once
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
+    return subprocess.run([sys.executable, str(ROOT / "docs/results" / name / "run.py"),
+                           *options, *TINY, "--out", str(out), "--cache", str(cache)],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+
+
 @pytest.mark.parametrize("name", sorted(RUNS_HERE))
 def test_each_runnable_script_makes_a_short_run(name, tmp_path_factory):
-    """A script that only explains itself can still fail at its first run (one did, when the
+    """A script that only explains itself can still fail at its first run (two did, when the
     product began reading a fit's pairing): run each for one tiny iteration."""
-    cache = tmp_path_factory.getbasetemp() / "script-skills"    # shared: skills learned once
     out = tmp_path_factory.mktemp(name)
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "MUJOCO_GL": "egl"}
-    done = subprocess.run([sys.executable, str(ROOT / "docs/results" / name / "run.py"),
-                           *RUNS_HERE[name], *TINY, "--out", str(out), "--cache", str(cache)],
-                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    done = _short_run(name, RUNS_HERE[name], out, tmp_path_factory)
     assert done.returncode == 0, done.stderr[-3000:]
     results = load_results(out / "results.json")
     assert results.experiment == RUNS_HERE[name][1] and len(results.success_rate) == 1
     assert results.command.startswith(f"python docs/results/{name}/run.py ")
+
+
+@pytest.mark.parametrize("name", sorted(OLD_CODE_ONLY))
+def test_each_old_code_script_stops_and_names_the_commit_to_check_out(name, tmp_path_factory):
+    out = tmp_path_factory.mktemp(name)
+    done = _short_run(name, ["--experiment", "pull", *OLD_CODE_ONLY[name]], out,
+                      tmp_path_factory)
+    assert done.returncode != 0 and "check out the commit" in done.stdout + done.stderr
+    assert not (out / "results.json").exists()
