@@ -46,14 +46,15 @@ def run_patched(script: str | Path, description: str,
                 patch: Callable[[argparse.Namespace], None],
                 add_args: Callable[[argparse.ArgumentParser], None] | None = None) -> int:
     """The ``main`` of a script that takes ``run_local.py``'s options (and its own, from
-    ``add_args``): parse them, ``patch(options)`` the product in this process, then
-    :func:`run_script`; returns the exit status."""
+    ``add_args``): parse them, ``patch(options)`` the product in this process, then read the
+    run's configuration (so that what the patch registers, a task or an experiment's proxies,
+    is what the options are checked against) and :func:`run_script` it; returns the exit
+    status."""
     p = argparse.ArgumentParser(description=description)
     if add_args is not None:
         add_args(p)
     add_run_args(p)
     ns = p.parse_args()
-    cfg = run_config_from_args(ns)
     patch(ns)
-    run_script(cfg, script)
+    run_script(run_config_from_args(ns), script)
     return 0

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from common import inproc, pipeline
+from common import experiment, inproc, pipeline
 from common.experiment import RunConfig
 from common.results import load_results
 from common.scripts import patch_embedding_config, run_patched, run_script, script_command
@@ -55,6 +55,20 @@ def test_run_patched_parses_the_run_options_then_patches_then_runs(monkeypatch):
     assert order == [("patch", 2), ("run", 7, "pull",
                                     "python docs/results/button-keep-solved/run.py "
                                     "--experiment pull --seed 7 --extra 2")]
+
+
+def test_run_patched_checks_the_options_against_what_the_patch_registered(monkeypatch):
+    seen = []
+    monkeypatch.setattr(inproc, "run_inproc", lambda cfg, say, command: seen.append(cfg))
+    monkeypatch.setattr(experiment, "EXPERIMENTS", dict(experiment.EXPERIMENTS))  # restored after
+    monkeypatch.setattr(sys, "argv", ["run.py", "--experiment", "pull", "--proxies", "reachvia"])
+
+    def register(_options):
+        pull = experiment.EXPERIMENTS["pull"]
+        experiment.EXPERIMENTS["pull"] = replace(pull, proxies=("reach", "reachvia"))
+
+    assert run_patched(ROOT / "docs/results/via-proxy/run.py", "what", register) == 0
+    assert [cfg.proxy_tasks for cfg in seen] == [("reachvia",)]
 
 
 def test_patch_embedding_config_changes_the_products_settings_and_keeps_the_rest(monkeypatch):

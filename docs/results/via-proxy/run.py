@@ -29,8 +29,7 @@ from pathlib import Path  # noqa: E402
 from common import experiment  # noqa: E402
 from common.envs import env as env_module  # noqa: E402
 from common.envs import tasks  # noqa: E402
-from common.experiment import add_run_args, run_config_from_args  # noqa: E402
-from common.scripts import run_script  # noqa: E402
+from common.scripts import run_patched  # noqa: E402
 
 REACHVIA = tasks.TaskSpec(
     "reachvia", str(Path(__file__).resolve().parent / "reachvia.xml"), None, (), ("ee",),
@@ -52,14 +51,7 @@ def register() -> None:
 
 
 def main() -> int:
-    import argparse
-
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    add_run_args(p)
-    register()
-    cfg = run_config_from_args(p.parse_args())
-    run_script(cfg, __file__)
-    return 0
+    return run_patched(__file__, __doc__.split("\n\n")[0], lambda _options: register())
 
 
 if __name__ == "__main__":
