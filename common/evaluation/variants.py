@@ -6,9 +6,10 @@ Reads ``ROOT/<name>/seed<k>/results.json`` (the folders ``run_local.py --inproc 
 several roots may be given: a setting's seeds are gathered from all of them, a seed in a later
 root replacing the same seed of the same name in an earlier one) and prints a
 Markdown table: per setting, the seeds, the mean success at the given iterations and the AUC
-with 95% bootstrap intervals over seeds, and the AUC difference to the baseline paired by seed;
-``--plot PNG`` also draws the settings' mean curves; ``--seeds`` keeps only the runs of the
-seeds it names (a block of fresh seeds, say, beside the whole).
+with 95% bootstrap intervals over seeds, and the AUC difference to the baseline paired by seed
+(``--paired-at I`` adds the difference in success at iteration I, paired likewise: where a bar
+is read at one iteration); ``--plot PNG`` also draws the settings' mean curves; ``--seeds``
+keeps only the runs of the seeds it names (a block of fresh seeds, say, beside the whole).
 Only the seeds every setting ran are used, so that the rows compare like with like; seeds
 missing somewhere are named.
 """
@@ -76,27 +77,35 @@ def plot_variants(settings: dict[str, dict[int, RunResults]], path: Path) -> Non
                 bands={n: (list(s.curve_lo), list(s.curve_hi)) for n, s in sums.items()})
 
 
+def _success_at(runs: dict[int, RunResults], seeds: Sequence[int], i: int) -> np.ndarray:
+    return np.array([runs[s].success_rate[i - 1] for s in seeds])
+
+
 def variants_table(settings: dict[str, dict[int, RunResults]], baseline: str,
-                   at: Sequence[int]) -> str:
-    """The Markdown table over the seeds common to every setting."""
+                   at: Sequence[int], paired_at: Sequence[int] = ()) -> str:
+    """The Markdown table over the seeds common to every setting; ``paired_at``: iterations
+    whose success difference to the baseline, paired by seed, gets a column after AUC's."""
     if baseline not in settings:
         raise ValueError(f"no setting {baseline!r}; have {', '.join(settings)}")
     seeds = common_seeds(settings)
     shortest = min(len(runs[s].success_rate) for runs in settings.values() for s in seeds)
-    if bad := [i for i in at if not 1 <= i <= shortest]:
+    if bad := [i for i in (*at, *paired_at) if not 1 <= i <= shortest]:
         raise ValueError(f"iterations {bad} outside 1..{shortest} (the shortest run)")
     sums = summaries(settings)
     head = ["setting", "seeds", *(f"success @{i}" for i in at), "AUC",
-            f"AUC minus {baseline}, paired"]
+            f"AUC minus {baseline}, paired", *(f"@{i} minus {baseline}, paired" for i in paired_at)]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for name, runs in settings.items():
         cells = [name, f"{len(seeds)}"]
         for i in at:
-            at_i = np.array([runs[s].success_rate[i - 1] for s in seeds])
-            cells.append(Interval(*map(float, bootstrap_ci(at_i))).text())
+            cells.append(Interval(*map(float, bootstrap_ci(_success_at(runs, seeds, i)))).text())
         cells.append(sums[name].auc.text())
         diff = paired_auc_difference(sums[baseline], sums[name]) if name != baseline else None
         cells.append(diff.text("+") if diff else "—")
+        for i in paired_at:
+            d = _success_at(runs, seeds, i) - _success_at(settings[baseline], seeds, i)
+            cells.append(Interval(*map(float, bootstrap_ci(d))).text("+")
+                         if name != baseline else "—")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -114,6 +123,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--baseline", required=True, help="the setting the others are paired with")
     p.add_argument("--at", nargs="+", type=int, default=[10, 15],
                    help="iterations (1-based) whose mean success is shown (default 10 15)")
+    p.add_argument("--paired-at", nargs="+", type=int, default=[], metavar="I",
+                   help="iterations (1-based) whose success minus the baseline's, paired by "
+                        "seed, gets a column (default none)")
     p.add_argument("--only", nargs="+", default=None,
                    help="the settings to show, in this order (default: every one found)")
     p.add_argument("--seeds", nargs="+", type=int, default=None,
@@ -130,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if a.seeds:
             settings = select_seeds(settings, a.seeds)
-        print(variants_table(settings, a.baseline, a.at), end="")
+        print(variants_table(settings, a.baseline, a.at, a.paired_at), end="")
         if a.plot is not None:
             plot_variants(settings, a.plot)
     except ValueError as e:

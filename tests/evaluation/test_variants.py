@@ -80,3 +80,17 @@ def test_seeds_keeps_only_the_named_seeds_and_refuses_an_unknown_one(tmp_path: P
     assert "| 2 | 0.75 [" in picked
     assert main([str(tmp_path / "all"), "--baseline", "a", "--seeds", "1", "7"]) == 2
     assert "no setting ran seeds [7]" in capsys.readouterr().err
+
+
+def test_paired_at_adds_the_paired_success_difference_at_an_iteration(tmp_path: Path) -> None:
+    for seed, (b, k) in enumerate(((0.2, 0.5), (0.6, 0.6), (0.4, 0.7))):
+        _write(tmp_path, "base", seed, [0.0, b, 0.0])
+        _write(tmp_path, "keep", seed, [0.0, k, 0.0])
+    table = variants_table(load_settings([tmp_path]), "base", at=[2], paired_at=[2, 3])
+    head, _, *rows = table.splitlines()
+    assert head.endswith("| @2 minus base, paired | @3 minus base, paired |")
+    row = {r.split(" | ")[0].strip("| "): r for r in rows}
+    assert row["keep"].endswith("| +0.20 [+0.00, +0.30] | +0.00 [+0.00, +0.00] |")
+    assert row["base"].endswith("| — | — |")
+    with pytest.raises(ValueError, match="outside 1..3"):
+        variants_table(load_settings([tmp_path]), "base", at=[2], paired_at=[4])
