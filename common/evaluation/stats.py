@@ -28,9 +28,10 @@ class Interval:
     lo: float
     hi: float
 
-    def text(self, sign: str = "") -> str:
-        """``0.50 [0.40, 0.60]`` (``sign="+"``: signed, for differences)."""
-        return f"{self.mean:{sign}.2f} [{self.lo:{sign}.2f}, {self.hi:{sign}.2f}]"
+    def text(self, sign: str = "", digits: int = 2) -> str:
+        """``0.50 [0.40, 0.60]`` (``sign="+"``: signed, for differences; ``digits`` places)."""
+        f = f"{sign}.{digits}f"
+        return f"{self.mean:{f}} [{self.lo:{f}}, {self.hi:{f}}]"
 
 
 def bootstrap_ci(samples: np.ndarray, level: float = 0.95, draws: int = BOOTSTRAP_DRAWS,

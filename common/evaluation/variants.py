@@ -82,9 +82,10 @@ def _success_at(runs: dict[int, RunResults], seeds: Sequence[int], i: int) -> np
 
 
 def variants_table(settings: dict[str, dict[int, RunResults]], baseline: str,
-                   at: Sequence[int], paired_at: Sequence[int] = ()) -> str:
+                   at: Sequence[int], paired_at: Sequence[int] = (), digits: int = 2) -> str:
     """The Markdown table over the seeds common to every setting; ``paired_at``: iterations
-    whose success difference to the baseline, paired by seed, gets a column after AUC's."""
+    whose success difference to the baseline, paired by seed, gets a column after AUC's;
+    ``digits``: decimal places of every figure."""
     if baseline not in settings:
         raise ValueError(f"no setting {baseline!r}; have {', '.join(settings)}")
     seeds = common_seeds(settings)
@@ -98,13 +99,14 @@ def variants_table(settings: dict[str, dict[int, RunResults]], baseline: str,
     for name, runs in settings.items():
         cells = [name, f"{len(seeds)}"]
         for i in at:
-            cells.append(Interval(*map(float, bootstrap_ci(_success_at(runs, seeds, i)))).text())
-        cells.append(sums[name].auc.text())
+            ci = Interval(*map(float, bootstrap_ci(_success_at(runs, seeds, i))))
+            cells.append(ci.text(digits=digits))
+        cells.append(sums[name].auc.text(digits=digits))
         diff = paired_auc_difference(sums[baseline], sums[name]) if name != baseline else None
-        cells.append(diff.text("+") if diff else "—")
+        cells.append(diff.text("+", digits) if diff else "—")
         for i in paired_at:
             d = _success_at(runs, seeds, i) - _success_at(settings[baseline], seeds, i)
-            cells.append(Interval(*map(float, bootstrap_ci(d))).text("+")
+            cells.append(Interval(*map(float, bootstrap_ci(d))).text("+", digits)
                          if name != baseline else "—")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -126,6 +128,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--paired-at", nargs="+", type=int, default=[], metavar="I",
                    help="iterations (1-based) whose success minus the baseline's, paired by "
                         "seed, gets a column (default none)")
+    p.add_argument("--digits", type=int, default=2, choices=range(1, 5), metavar="N",
+                   help="decimal places of the figures, 1 to 4 (default 2; 3 where a rule's "
+                        "threshold sits at the second place)")
     p.add_argument("--only", nargs="+", default=None,
                    help="the settings to show, in this order (default: every one found)")
     p.add_argument("--seeds", nargs="+", type=int, default=None,
@@ -142,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if a.seeds:
             settings = select_seeds(settings, a.seeds)
-        print(variants_table(settings, a.baseline, a.at, a.paired_at), end="")
+        print(variants_table(settings, a.baseline, a.at, a.paired_at, a.digits), end="")
         if a.plot is not None:
             plot_variants(settings, a.plot)
     except ValueError as e:

@@ -94,3 +94,14 @@ def test_paired_at_adds_the_paired_success_difference_at_an_iteration(tmp_path: 
     assert row["base"].endswith("| — | — |")
     with pytest.raises(ValueError, match="outside 1..3"):
         variants_table(load_settings([tmp_path]), "base", at=[2], paired_at=[4])
+
+
+def test_digits_sets_the_places_of_every_figure(tmp_path: Path, capsys) -> None:
+    for seed, (b, k) in enumerate(((0.2, 0.25), (0.6, 0.6), (0.4, 0.4))):
+        _write(tmp_path, "base", seed, [b])
+        _write(tmp_path, "keep", seed, [k])
+    assert main([str(tmp_path), "--baseline", "base", "--at", "1", "--digits", "3"]) == 0
+    keep = [r for r in capsys.readouterr().out.splitlines() if r.startswith("| keep |")][0]
+    assert keep.endswith("| 0.417 [0.250, 0.600] | +0.017 [+0.000, +0.050] |")
+    with pytest.raises(SystemExit):
+        main([str(tmp_path), "--baseline", "base", "--digits", "7"])
