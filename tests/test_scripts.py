@@ -98,7 +98,7 @@ RUNS_HERE = {
     "dtw-rate": ["--experiment", "button", "--alignment", "dtw", "--gamma", "1.5"],
     "early-weight": ["--experiment", "pull", "--early-weight", "3", "--early-fraction", "0.3"],
     "ifs-feature-dim": ["--experiment", "pull", "--feature-dim", "3"],
-    "oracle-features": ["--experiment", "pull"],
+    "oracle-features": ["--experiment", "pull", "--oracle-samples", "200", "--oracle-steps", "20"],
     "positions-only": ["--experiment", "pull"],
     "via-proxy": ["--experiment", "pull"],
 }

@@ -15,6 +15,8 @@ have, covering the whole workspace rather than the proxies' paths. Everything el
 demonstrations). It asks how far tracking the source's demonstrations can take the target when
 the feature space knows where the hand is everywhere: if it does not beat the learned space,
 the feature space is not what holds pull back. Not an option of the product.
+``--oracle-samples`` and ``--oracle-steps`` (default 20 000 and 4 000, every committed run's)
+size the maps' regression; smaller only for a quick check of the script.
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ SAMPLES = 20000
 STEPS = 4000
 
 
-def hand_samples(robot: str, task: str, rng: np.random.Generator
+def hand_samples(robot: str, task: str, rng: np.random.Generator, samples: int = SAMPLES
                  ) -> tuple[np.ndarray, np.ndarray]:
     """Agent positions ``[n, d]`` (joint angles, or tendon lengths for tendon3) and hand
     positions ``[n, 2]`` of random configurations within the robot's joint ranges (in the
@@ -55,7 +57,7 @@ def hand_samples(robot: str, task: str, rng: np.random.Generator
     qadr = [int(j.qposadr[0]) for j in joints]
     tendon = env.robot_spec.actuation == "tendon"
     pos, hand = [], []
-    for _ in range(SAMPLES):
+    for _ in range(samples):
         for j in joints:
             lo, hi = j.range if j.range[1] > j.range[0] else (-np.pi, np.pi)
             d.qpos[j.qposadr] = rng.uniform(lo, hi)
@@ -65,7 +67,8 @@ def hand_samples(robot: str, task: str, rng: np.random.Generator
     return np.array(pos), np.array(hand)
 
 
-def fit_map(x: np.ndarray, y: np.ndarray, seed: int) -> Callable[[torch.Tensor], torch.Tensor]:
+def fit_map(x: np.ndarray, y: np.ndarray, seed: int, steps: int = STEPS
+            ) -> Callable[[torch.Tensor], torch.Tensor]:
     """An MLP from ``x`` to ``y`` (inputs standardised inside), by Adam on squared error."""
     torch.manual_seed(seed)
     mu, sd = x.mean(0), x.std(0)
@@ -75,7 +78,7 @@ def fit_map(x: np.ndarray, y: np.ndarray, seed: int) -> Callable[[torch.Tensor],
     opt = torch.optim.Adam(net.parameters(), lr=3e-3)
     X, Y = torch.from_numpy((x - mu) / sd), torch.from_numpy(y)
     g = torch.Generator().manual_seed(seed)
-    for _ in range(STEPS):
+    for _ in range(steps):
         idx = torch.randint(len(X), (512,), generator=g)
         loss = ((net(X[idx]) - Y[idx]) ** 2).mean()
         opt.zero_grad()
@@ -119,14 +122,15 @@ class OracleEmbedding:
         raise NotImplementedError("the oracle is not sent anywhere")
 
 
-def oracle(cfg: RunConfig) -> OracleEmbedding:
-    """Fit both robots' maps (and print their held-out error)."""
+def oracle(cfg: RunConfig, samples: int = SAMPLES, steps: int = STEPS) -> OracleEmbedding:
+    """Fit both robots' maps on ``samples`` configurations by ``steps`` Adam steps (and print
+    their held-out error)."""
     maps, dims = [], []
     spec = cfg.spec
     for k, robot in enumerate((spec.source_robot, spec.target_robot)):
-        x, y = hand_samples(robot, spec.test_task, np.random.default_rng([cfg.seed, k]))
+        x, y = hand_samples(robot, spec.test_task, np.random.default_rng([cfg.seed, k]), samples)
         n = len(x) * 9 // 10
-        net = fit_map(x[:n], y[:n], cfg.seed + k)
+        net = fit_map(x[:n], y[:n], cfg.seed + k, steps)
         with torch.no_grad():
             err = net(torch.from_numpy(x[n:])).numpy() - y[n:]
         print(f"oracle map {robot}: held-out RMSE {np.sqrt((err ** 2).sum(1).mean()):.4f} m",
@@ -137,7 +141,9 @@ def oracle(cfg: RunConfig) -> OracleEmbedding:
 
 
 def _patch(ns: argparse.Namespace) -> None:
-    emb = oracle(run_config_from_args(ns))
+    if ns.oracle_samples < 10 or ns.oracle_steps < 1:
+        sys.exit("--oracle-samples must be >= 10 and --oracle-steps >= 1")
+    emb = oracle(run_config_from_args(ns), ns.oracle_samples, ns.oracle_steps)
 
     def learn_embedding(cfg: RunConfig, data: ProxyData, say=None) -> FitResult:
         """The oracle, fitted on no pairs; the fit records the proxy data's time pairing, as a
@@ -147,8 +153,15 @@ def _patch(ns: argparse.Namespace) -> None:
     inproc.learn_embedding = learn_embedding
 
 
+def _add_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--oracle-samples", type=int, default=SAMPLES,
+                   help=f"random configurations per arm for the maps (default {SAMPLES})")
+    p.add_argument("--oracle-steps", type=int, default=STEPS,
+                   help=f"Adam steps of each map's regression (default {STEPS})")
+
+
 def main() -> int:
-    return run_patched(__file__, __doc__.split("\n\n")[0], _patch)
+    return run_patched(__file__, __doc__.split("\n\n")[0], _patch, _add_args)
 
 
 if __name__ == "__main__":
