@@ -114,7 +114,8 @@ class RunConfig:
             experiment's).
         cca_dim: canonical directions that cca and kcca-* keep, the most correlated first
             (default: all of them, min(d_S, d_T), 6 on both experiments; the paper does not
-            say; other methods ignore it).
+            say; other methods ignore it). cca keeps at most min(d_S, d_T); a kernel CCA has
+            as many directions as its subsample of pairs, so kcca-* keep what is asked.
         out: output folder for results.json and curve.png.
         cache: folder caching learned skills across runs.
     """
