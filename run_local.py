@@ -19,7 +19,7 @@ from common.threads import limit_threads
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    from common.experiment import add_run_args
+    from common.experiment import add_run_args, parse_run_args
 
     parser = argparse.ArgumentParser(
         description="Transfer a skill between robots through a learned invariant feature space "
@@ -30,7 +30,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     mode.add_argument("--demo", action="store_true",
                       help="run a scripted episode of every robot × task and save image strips")
     add_run_args(parser)
-    return parser.parse_args(argv)
+    return parse_run_args(parser, argv)
 
 
 def run_demos(out: Path) -> int:

@@ -14,7 +14,8 @@ from pathlib import Path
 from common.embedding import METHODS as EMBEDDING_METHODS
 from common.embedding.normalize import check_velocity_weight
 from common.embedding.pairing import check_min_gain
-from common.envs import Env, make_env
+from common.envs import PAIRS, ROBOTS, Env, make_env
+from common.plugins import load_plugins, plugins_in_argv
 from common.trajopt.algorithm import ILQGConfig
 from common.trajopt.experiment import config_for
 
@@ -73,6 +74,31 @@ EXPERIMENTS = {
 }
 
 
+def register_experiment(spec: ExperimentSpec) -> None:
+    """Add ``spec`` to :data:`EXPERIMENTS` (a plugin's way to a new experiment:
+    docs/extending.md). Raises ValueError if the name is taken or a robot cannot do one of
+    its tasks (register those first: :mod:`common.envs.registry`)."""
+    if not spec.name or not spec.name.replace("_", "").isalnum():
+        raise ValueError(f"an experiment name is letters, digits and _, got {spec.name!r}")
+    if spec.name in EXPERIMENTS:
+        raise ValueError(f"an experiment named {spec.name!r} is registered already")
+    if not spec.proxies or spec.test_task in spec.proxies:
+        raise ValueError(f"experiment {spec.name!r}: needs proxy tasks, and its test task "
+                         f"{spec.test_task!r} not among them")
+    for robot in (spec.source_robot, spec.target_robot):
+        if robot not in ROBOTS:
+            raise ValueError(f"experiment {spec.name!r}: unknown robot {robot!r}")
+        for task in (*spec.proxies, spec.test_task):
+            if (robot, task) not in PAIRS:
+                raise ValueError(f"experiment {spec.name!r}: {robot} does not do {task!r} "
+                                 "(register the task for it first)")
+    if spec.alpha.alpha <= 0 or spec.kl_step <= 0 or spec.embedding_members < 1:
+        raise ValueError(f"experiment {spec.name!r}: needs alpha > 0, kl_step > 0 and "
+                         "embedding_members >= 1")
+    check_velocity_weight(spec.velocity_weight)
+    EXPERIMENTS[spec.name] = spec
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """One transfer run (the fields' docs are the command line's ``--help``).
@@ -116,6 +142,8 @@ class RunConfig:
             (default: all of them, min(d_S, d_T), 6 on both experiments; the paper does not
             say; other methods ignore it). cca keeps at most min(d_S, d_T); a kernel CCA has
             as many directions as its subsample of pairs, so kcca-* keep what is asked.
+        plugins: Python modules (names, or paths of .py files) imported before anything else,
+            to register robots, tasks or experiments of your own (docs/extending.md).
         out: output folder for results.json and curve.png.
         cache: folder caching learned skills across runs.
     """
@@ -140,10 +168,12 @@ class RunConfig:
     embedding_members: int | None = None
     velocity_weight: float | None = None
     cca_dim: int | None = None
+    plugins: tuple[str, ...] = ()
     out: Path = Path("runs/latest")
     cache: Path = Path("runs/cache")
 
     def __post_init__(self) -> None:
+        load_plugins(self.plugins)   # what they register is what the rest is checked against
         _choose("experiment", self.experiment, tuple(EXPERIMENTS))
         _choose("method", self.method, METHODS)
         _choose("alignment", self.alignment, ALIGNMENTS)
@@ -229,7 +259,8 @@ def _field_help() -> dict[str, str]:
 def add_run_args(parser: argparse.ArgumentParser) -> None:
     """The experiment options, documented from :class:`RunConfig`."""
     h, d = _field_help(), RunConfig()
-    parser.add_argument("--experiment", choices=tuple(EXPERIMENTS), default=d.experiment,
+    # EXPERIMENTS itself, not a copy: what the plugins register counts (parse_run_args)
+    parser.add_argument("--experiment", choices=EXPERIMENTS, default=d.experiment,
                         help=h["experiment"])
     parser.add_argument("--method", choices=METHODS, default=d.method, help=h["method"])
     parser.add_argument("--alignment", choices=ALIGNMENTS, default=d.alignment,
@@ -244,8 +275,23 @@ def add_run_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--transfer-scale", dest="transfer_scale", choices=TRANSFER_SCALES,
                         default=d.transfer_scale, help=h["transfer_scale"])
     add_embedding_args(parser)
+    add_plugin_args(parser)
     parser.add_argument("--out", type=Path, default=d.out, help=h["out"])
     parser.add_argument("--cache", type=Path, default=d.cache, help=h["cache"])
+
+
+def add_plugin_args(parser: argparse.ArgumentParser) -> None:
+    """``--plugins``; a command that has it parses with :func:`parse_run_args`."""
+    parser.add_argument("--plugins", nargs="+", default=(), metavar="MODULE_OR_FILE",
+                        help=_field_help()["plugins"])
+
+
+def parse_run_args(parser: argparse.ArgumentParser,
+                   argv: list[str] | None = None) -> argparse.Namespace:
+    """``parser.parse_args(argv)`` after importing the plugins ``argv`` names, so that an
+    experiment they register is a valid ``--experiment``."""
+    load_plugins(plugins_in_argv(argv))
+    return parser.parse_args(argv)
 
 
 def add_alpha_args(parser: argparse.ArgumentParser) -> None:
@@ -290,11 +336,12 @@ def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
     """The RunConfig the parsed options describe."""
     names = {f.name for f in fields(RunConfig)}
     kwargs = {k: v for k, v in vars(ns).items() if k in names}
-    if kwargs.get("proxies"):
-        kwargs["proxies"] = tuple(kwargs["proxies"])
+    for name in ("proxies", "plugins"):
+        if kwargs.get(name):
+            kwargs[name] = tuple(kwargs[name])
     return RunConfig(**kwargs)
 
 
 __all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "EXPERIMENTS", "METHODS", "TRANSFER_SCALES",
-           "AlphaSchedule", "ExperimentSpec", "RunConfig", "add_embedding_args", "add_run_args",
-           "run_config_from_args"]
+           "AlphaSchedule", "ExperimentSpec", "RunConfig", "add_embedding_args", "add_plugin_args",
+           "add_run_args", "parse_run_args", "register_experiment", "run_config_from_args"]

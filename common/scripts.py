@@ -12,7 +12,7 @@ from pathlib import Path
 
 from common import inproc, pipeline
 from common.embedding.factory import EmbeddingConfig
-from common.experiment import RunConfig, add_run_args, run_config_from_args
+from common.experiment import RunConfig, add_run_args, parse_run_args, run_config_from_args
 from common.results import RunResults
 
 _ROOT = Path(__file__).resolve().parent.parent
@@ -54,7 +54,7 @@ def run_patched(script: str | Path, description: str,
     if add_args is not None:
         add_args(p)
     add_run_args(p)
-    ns = p.parse_args()
+    ns = parse_run_args(p)
     patch(ns)
     run_script(run_config_from_args(ns), script)
     return 0

@@ -26,7 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from common.envs import make_env
+from common.envs import ROBOTS, TASKS, make_env
+from common.envs.model import model_digest
 from common.trajectory import Trajectory
 from common.trajopt.algorithm import ILQG, ILQGConfig, IterationLog
 from common.trajopt.experiment import config_for
@@ -109,9 +110,11 @@ class SkillSpec:
 
     def key(self) -> str:
         """A short stable hash of everything that changes the result: the spec, the code and
-        models that learn it (so an edited task or optimiser never reuses stale skills), and
+        models that learn it (so an edited task or optimiser never reuses stale skills; the
+        robot's and task's specs and XML too, for those registered from outside), and
         the versions of MuJoCo and numpy (another simulator learns another skill)."""
         blob = json.dumps({"format": SKILL_FORMAT, "code": code_fingerprint(),
+                           "model": model_digest(ROBOTS[self.robot], TASKS[self.task]),
                            "versions": package_versions(SKILL_PACKAGES), **asdict(self)},
                           sort_keys=True, default=str)
         return hashlib.sha256(blob.encode()).hexdigest()[:16]

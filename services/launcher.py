@@ -152,7 +152,7 @@ def run_config_argv(cfg: RunConfig) -> list[str]:
     argv: list[str] = []
     for f in dataclasses.fields(cfg):
         value = getattr(cfg, f.name)
-        if value is None:
+        if value is None or value == ():
             continue
         flag = "--" + f.name.replace("_", "-")
         if isinstance(value, tuple):

@@ -7,7 +7,7 @@ exit), the liveliness token ``ifs/<run>/alive/<role>/<robot>/<instance>`` (decla
 ``service.announce()`` once it has subscribed), a log line whenever a peer joins
 or leaves, and a one-line summary of refused messages at the end::
 
-    ns = service_parser("python -m services.source_agent", __doc__).parse_args()
+    ns = parse_run_args(service_parser("python -m services.source_agent", __doc__), argv)
     sys.exit(run_service("source-agent", "arm3", ns, body))
 
 :class:`Streamer` is the part the two agents share: it keeps the messages one role must get and

@@ -14,8 +14,9 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from common.envs.env import Env, EnvConfig, make_env
+from common.envs.registry import allow_pair, register_robot, register_task
 from common.envs.robots import ROBOTS, RobotSpec
 from common.envs.tasks import PAIRS, PROXY_TASKS, TASKS, TEST_TASKS, TaskSpec
 
 __all__ = ["Env", "EnvConfig", "make_env", "ROBOTS", "RobotSpec", "TASKS", "TaskSpec", "PAIRS",
-           "PROXY_TASKS", "TEST_TASKS"]
+           "PROXY_TASKS", "TEST_TASKS", "allow_pair", "register_robot", "register_task"]

@@ -8,7 +8,10 @@ written once, in its own file, and each task's once, in its own.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+from dataclasses import asdict
 
 import mujoco
 import numpy as np
@@ -18,6 +21,23 @@ from common.envs.robots import RobotSpec
 from common.envs.tasks import Placement, TaskSpec
 
 ANCHOR = "task_anchor"
+
+
+def model_files(robot: RobotSpec, task: TaskSpec) -> tuple[str, ...]:
+    """The XML files ``robot`` doing ``task`` is made of (asset names or absolute paths)."""
+    tool = () if task.tool is None else (f"{task.tool}_tool.xml",)
+    return ("scene.xml", *robot.fragments, task.fragment, *tool)
+
+
+def model_digest(robot: RobotSpec, task: TaskSpec) -> str:
+    """A hash of everything that makes ``robot`` doing ``task``: both specs and the bytes of
+    their XML files, wherever those live (a registered task's may be outside ``assets/`` and
+    the code fingerprint), so that a skill cache never serves an edited robot or task."""
+    h = hashlib.sha256(json.dumps([asdict(robot), asdict(task)], sort_keys=True,
+                                  default=str).encode())
+    for name in model_files(robot, task):
+        h.update(assets.path(name).read_bytes())
+    return h.hexdigest()[:16]
 
 
 def build_spec(robot: RobotSpec, task: TaskSpec, timestep: float) -> mujoco.MjSpec:

@@ -204,7 +204,9 @@ TASKS: dict[str, TaskSpec] = {
     ),
 }
 
-PAIRS: tuple[tuple[str, str], ...] = (
+PAIRS: list[tuple[str, str]] = [
     *((r, t) for r in ("arm3", "arm4") for t in ("reach", "push", "peg", "button")),
     ("arm3", "pull"), ("tendon3", "reach"), ("tendon3", "pull"),
-)
+]
+"""The (robot, task) pairs that make an environment; one list, grown in place by
+:mod:`common.envs.registry`."""

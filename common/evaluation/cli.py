@@ -24,6 +24,8 @@ from common.experiment import (
     _field_help,
     add_alpha_args,
     add_embedding_args,
+    add_plugin_args,
+    parse_run_args,
 )
 
 SIZE_OPTIONS = ("skill_iterations", "samples", "T", "dtw_rounds", "embedding_epochs")
@@ -33,7 +35,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="python -m common.evaluation",
                                 description=__doc__.splitlines()[0])
     h, d = _field_help(), RunConfig()
-    p.add_argument("--experiment", choices=tuple(EXPERIMENTS), required=True)
+    p.add_argument("--experiment", choices=EXPERIMENTS, required=True)
     p.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
     p.add_argument("--alignments", nargs="+", choices=ALIGNMENTS, default=list(ALIGNMENTS))
     p.add_argument("--ablation", action="store_true",
@@ -48,25 +50,26 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--transfer-scale", dest="transfer_scale", choices=TRANSFER_SCALES,
                    default=d.transfer_scale, help=h["transfer_scale"])
     add_embedding_args(p)
+    add_plugin_args(p)
     p.add_argument("--out", type=Path, default=None,
                    help="report folder (default docs/results/<experiment>)")
     p.add_argument("--cache", type=Path, default=d.cache, help=h["cache"])
     p.add_argument("--report-only", action="store_true",
                    help="run nothing: report the finished runs of this same sweep")
-    return p.parse_args(argv)
+    return parse_run_args(p, argv)
 
 
 def sweep_from_args(ns: argparse.Namespace) -> SweepConfig:
     """The sweep the parsed options describe."""
     sizes = {name: getattr(ns, name) for name in SIZE_OPTIONS}
-    iterations = ns.iterations or DEFAULT_ITERATIONS[ns.experiment]
+    iterations = ns.iterations or DEFAULT_ITERATIONS.get(ns.experiment, RunConfig().iterations)
     base = RunConfig(experiment=ns.experiment, iterations=iterations, alpha=ns.alpha,
                      late_alpha=ns.late_alpha, decay_from=ns.decay_from,
                      transfer_scale=ns.transfer_scale, dtw_band=ns.dtw_band,
                      dtw_min_gain=ns.dtw_min_gain,
                      embedding_members=ns.embedding_members,
-                     velocity_weight=ns.velocity_weight, cca_dim=ns.cca_dim, cache=ns.cache,
-                     **sizes)
+                     velocity_weight=ns.velocity_weight, cca_dim=ns.cca_dim,
+                     plugins=tuple(ns.plugins), cache=ns.cache, **sizes)
     out = ns.out or Path("docs/results") / ns.experiment
     return SweepConfig(ns.experiment, tuple(ns.methods), tuple(ns.alignments), ns.ablation,
                        tuple(ns.seeds), out, base)

@@ -21,6 +21,7 @@ from common.evaluation.plan import PlannedRun
 from common.experiment import RunConfig
 from common.inproc import run_inproc
 from common.results import RunResults, load_results
+from common.plugins import plugins_digest
 from common.skills import RUN_CODE, code_fingerprint
 from common.trajopt.algorithm import ILQG, IterationLog
 from common.trajopt.io import save_policies
@@ -50,6 +51,10 @@ def config_record(cfg: RunConfig) -> dict:
     record["embedding_members"] = cfg.members
     record["velocity_weight"] = cfg.velocities
     record["cca_dim"] = cfg.canonical_directions
+    plugins = record.pop("plugins")
+    if plugins:  # a run without plugins keeps the record it had before they existed
+        record["plugins"] = list(plugins)
+        record["plugins_code"] = plugins_digest(plugins)
     record["code"] = code_fingerprint(RUN_CODE)
     record["versions"] = package_versions(RESULT_PACKAGES)
     return record

@@ -43,7 +43,13 @@ PAPER = {   # the paper's §5 statements each report compares against
 
 
 BAR_ITERATION = {"button": 7, "pull": 15}
-"""The target iteration (1-based) where the issue's bar reads each experiment's success."""
+"""The target iteration (1-based) where the issue's bar reads each experiment's success; an
+experiment of a plugin (docs/extending.md) has none, and its reports read the last."""
+
+
+def bar_iteration(experiment: str, iterations: int) -> int:
+    """Where the per-seed table reads success: the bar's iteration, else the last."""
+    return BAR_ITERATION.get(experiment, iterations)
 
 
 def finished(runs: Sequence[PlannedRun], outcomes: Sequence[Outcome]
@@ -59,7 +65,8 @@ def finished(runs: Sequence[PlannedRun], outcomes: Sequence[Outcome]
 def per_seed_table(experiment: str, done: dict[str, list[RunResults]]) -> str:
     """Each curve's success at the bar iteration and its AUC, seed by seed (``—``: no run):
     the spread that the means and intervals of the main table summarise."""
-    bar = BAR_ITERATION[experiment]
+    bar = bar_iteration(experiment, max((len(r.success_rate) for rs in done.values() for r in rs),
+                                        default=1))
     seeds = sorted({r.seed for rs in done.values() for r in rs})
     lines = ["| curve | " + " | ".join(f"seed {s}" for s in seeds) + " |",
              "|---|" + "---|" * len(seeds)]
@@ -208,7 +215,7 @@ def write_strips(sweep: SweepConfig, runs: Sequence[PlannedRun]) -> Path | None:
 
 def _claims(experiment: str, sums: dict[str, Summary]) -> list[str]:
     """Our figures next to the paper's statements (only for curves that ran)."""
-    lines = [f"- Paper: {PAPER[experiment]}."]
+    lines = [f"- Paper: {PAPER[experiment]}."] if experiment in PAPER else []
     for name in ("ifs-time", "ifs-dtw"):
         s = sums.get(name)
         if s is not None and len(s.curve_mean) >= 7:
@@ -245,7 +252,7 @@ def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
                     figures: list[Path], strips: Path | None) -> str:
     """``report.md``: how it was made, then the tables, the figures and the claims (``sums``
     summarise the finished runs ``done``)."""
-    bar = BAR_ITERATION[sweep.experiment]
+    bar = bar_iteration(sweep.experiment, sweep.base.iterations)
     base = ", ".join(f"{k}={v}" for k, v in asdict(sweep.base).items()
                      if k not in ("experiment", "method", "alignment", "proxies", "seed", "out",
                                   "cache", "embedding_members", "velocity_weight", "cca_dim"))
@@ -272,8 +279,10 @@ def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
              "of a seed: later runs load them from the cache).", "",
              "## Table", "", markdown_table(sums),
              "## Per seed", "",
-             f"Success at iteration {bar} (where the issue's bar reads it; the last iteration "
-             f"if a run is shorter) · AUC, of each seed's run:", "",
+             f"Success at iteration {bar} ("
+             + ("where the issue's bar reads it" if sweep.experiment in BAR_ITERATION
+                else "the last") + "; the last iteration if a run is shorter) · AUC, of each "
+             "seed's run:", "",
              per_seed_table(sweep.experiment, done),
              "## Figures", "", *(f"![{p.stem}]({p.name})" for p in figures), ""]
     if strips is not None:

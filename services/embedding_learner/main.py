@@ -19,7 +19,7 @@ import threading
 from pathlib import Path
 
 from common import wire
-from common.experiment import run_config_from_args
+from common.experiment import parse_run_args, run_config_from_args
 from services.embedding_learner.core import LearnerCore, Pair, Published, expected_count
 from services.messages import placeholder_header
 from services.runtime import Service, run_service, service_parser
@@ -34,7 +34,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--data-dir", type=Path, default=None,
                         help="folder for received trajectories and fits "
                              "(default runs/learner/<run-id>)")
-    return parser.parse_args(argv)
+    return parse_run_args(parser, argv)
 
 
 class Learner:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import logging
 
 from common import wire
-from common.experiment import run_config_from_args
+from common.experiment import parse_run_args, run_config_from_args
 from services.messages import placeholder_header
 from services.runtime import Service, Streamer, run_service, service_parser
 from services.source_agent.core import learn_source
@@ -24,7 +24,7 @@ log = logging.getLogger("services.source_agent")
 
 def main(argv: list[str] | None = None) -> int:
     """Run the source agent until SIGINT/SIGTERM."""
-    ns = service_parser("python -m services.source_agent", __doc__).parse_args(argv)
+    ns = parse_run_args(service_parser("python -m services.source_agent", __doc__), argv)
     cfg = run_config_from_args(ns)
     robot = cfg.spec.source_robot
 

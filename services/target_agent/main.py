@@ -25,7 +25,7 @@ from pathlib import Path
 
 from common import wire
 from common.envs.env import Env
-from common.experiment import RunConfig, run_config_from_args
+from common.experiment import RunConfig, parse_run_args, run_config_from_args
 from common.pipeline import proxy_skills, run_results
 from common.results import save_results
 from common.trajopt.algorithm import ILQG, ILQGConfig, IterationLog
@@ -46,7 +46,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="the target robot (default: the experiment's target)")
     parser.add_argument("--started", type=float, default=None, help=argparse.SUPPRESS)
     parser.add_argument("--command", default=None, help=argparse.SUPPRESS)
-    return parser.parse_args(argv)
+    return parse_run_args(parser, argv)
 
 
 class TargetCheckpoint:

@@ -27,8 +27,7 @@ from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 from common import experiment  # noqa: E402
-from common.envs import env as env_module  # noqa: E402
-from common.envs import tasks  # noqa: E402
+from common.envs import register_task, tasks  # noqa: E402
 from common.scripts import run_patched  # noqa: E402
 
 REACHVIA = tasks.TaskSpec(
@@ -43,9 +42,7 @@ REACHVIA = tasks.TaskSpec(
 
 def register() -> None:
     """Add ``reachvia`` for arm3 and tendon3 and make it pull's second proxy."""
-    tasks.TASKS["reachvia"] = REACHVIA
-    pairs = (*tasks.PAIRS, ("arm3", "reachvia"), ("tendon3", "reachvia"))
-    tasks.PAIRS = env_module.PAIRS = pairs
+    register_task(REACHVIA, robots=("arm3", "tendon3"))
     pull = experiment.EXPERIMENTS["pull"]
     experiment.EXPERIMENTS["pull"] = replace(pull, proxies=("reach", "reachvia"))
 

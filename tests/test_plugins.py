@@ -1,0 +1,75 @@
+"""Plugins: read from the command line before the options are checked, carried to every
+process of a run, recorded beside a run, and the documented example runs end to end."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from common.evaluation.execute import config_record
+from common.experiment import RunConfig
+from common.plugins import load_plugins, plugins_digest, plugins_in_argv
+from services.launcher import run_config_argv
+from tests.transport._procs import REPO_ROOT, Child
+
+EXAMPLE = "docs/examples/late_reach.py"
+TINY = ["--T", "20", "--samples", "2", "--skill-iterations", "1", "--iterations", "1",
+        "--embedding-epochs", "2"]
+
+
+def test_the_plugins_are_read_off_a_command_line_wherever_they_are():
+    assert plugins_in_argv(["--seed", "3", "--plugins", "a.py", "b", "--inproc"]) == ["a.py", "b"]
+    assert plugins_in_argv(["--experiment", "x"]) == []
+
+
+def test_a_missing_plugin_is_an_error_naming_it(tmp_path):
+    with pytest.raises(ImportError, match="nowhere.py"):
+        load_plugins([str(tmp_path / "nowhere.py")])
+    with pytest.raises(ImportError, match="no_such_module_here"):
+        load_plugins(["no_such_module_here"])
+
+
+def test_a_run_records_its_plugins_and_their_code(tmp_path):
+    plugin = tmp_path / "empty_plugin.py"
+    plugin.write_text("VALUE = 1\n")
+    plain = config_record(RunConfig())
+    assert "plugins" not in plain and "plugins_code" not in plain  # as before plugins existed
+    record = config_record(RunConfig(plugins=(str(plugin),)))
+    assert record["plugins"] == [str(plugin)] and record["plugins_code"]
+    digest = record["plugins_code"]
+    plugin.write_text("VALUE = 2\n")
+    edited = plugins_digest([str(plugin)])
+    assert edited != digest                              # an edited plugin is another run
+    plugin.write_text('"""A docstring changes nothing."""\nVALUE = 2  # nor a comment\n')
+    assert plugins_digest([str(plugin)]) == edited
+
+
+def test_the_launcher_passes_the_plugins_to_its_services():
+    argv = run_config_argv(RunConfig(plugins=(EXAMPLE,), experiment="late_reach"))
+    i = argv.index("--plugins")
+    assert argv[i + 1] == EXAMPLE and "--experiment" in argv
+    assert "--plugins" not in run_config_argv(RunConfig())
+
+
+def test_an_unknown_experiment_without_its_plugin_is_refused():
+    with Child(["run_local.py", "--inproc", "--experiment", "late_reach"]) as child:
+        assert child.wait(60) == 2
+        assert "invalid choice: 'late_reach'" in child.transcript()
+
+
+@pytest.mark.slow
+def test_the_example_plugin_runs_in_process_and_distributed(tmp_path):
+    outs = {}
+    for mode in ("inproc", "distributed"):
+        outs[mode] = tmp_path / mode
+        argv = ["run_local.py", "--plugins", EXAMPLE, "--experiment", "late_reach", *TINY,
+                "--out", str(outs[mode]), "--cache", str(tmp_path / "cache")]
+        with Child(argv + (["--inproc"] if mode == "inproc" else [])) as child:
+            assert child.wait(240) == 0, child.transcript()
+    runs = {m: json.loads((out / "results.json").read_text()) for m, out in outs.items()}
+    assert runs["inproc"]["experiment"] == runs["distributed"]["experiment"] == "late_reach"
+    assert runs["distributed"]["extra"]["mode"] == "distributed"
+    assert runs["inproc"]["extra"]["cost"] == runs["distributed"]["extra"]["cost"]
+    assert Path(REPO_ROOT / EXAMPLE).is_file()
