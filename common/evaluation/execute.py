@@ -20,8 +20,8 @@ from common.evaluation import environment
 from common.evaluation.plan import PlannedRun
 from common.experiment import RunConfig
 from common.inproc import run_inproc
-from common.results import RunResults, load_results
 from common.plugins import plugins_digest
+from common.results import RunResults, load_results
 from common.skills import RUN_CODE, code_fingerprint
 from common.trajopt.algorithm import ILQG, IterationLog
 from common.trajopt.io import save_policies
