@@ -6,7 +6,9 @@
 (the shaped cost, which the source learns its demonstrations from, sees it throughout), at
 targets farther out than the ``reach`` proxy's. The experiment transfers it from arm3 to arm4
 through an embedding learned on push and peg alone, so reach is no proxy. It shows the
-mechanism; it is not one of the paper's experiments and nothing was tuned for it.
+mechanism; it is not one of the paper's experiments and nothing was tuned for it. Its sparse
+cost still sees the hand's distance over the last tenth, which is gradient enough for arm4 to
+learn it without transfer too (docs/extending.md has the figures).
 """
 
 from common.envs import register_task
