@@ -8,10 +8,12 @@ runner and the services (which learn exactly the same skills and embeddings).
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 from common.embedding import METHODS as EMBEDDING_METHODS
+from common.embedding import method_names
 from common.embedding.normalize import check_velocity_weight
 from common.embedding.pairing import check_min_gain
 from common.envs import PAIRS, ROBOTS, Env, make_env
@@ -20,6 +22,7 @@ from common.trajopt.algorithm import ILQGConfig
 from common.trajopt.experiment import config_for
 
 METHODS = (*EMBEDDING_METHODS, "shaped")
+"""The built-in methods of a run; `method_choices` adds those plugins register."""
 CANONICAL_METHODS = ("cca", "kcca-linear", "kcca-quad", "kcca-rbf")
 """The methods whose embedding is canonical directions, and so read ``RunConfig.cca_dim``."""
 ALIGNMENTS = ("time", "dtw")
@@ -72,6 +75,30 @@ EXPERIMENTS = {
                            AlphaSchedule(10.0, late_alpha=5.0, decay_from=12), reject_worse=True,
                            embedding_members=3, velocity_weight=0.1),
 }
+
+
+def method_choices() -> tuple[str, ...]:
+    """Every method a run may name: the embedding methods known now (built-in and
+    registered: ``common.embedding.register_method``) and ``shaped``."""
+    return (*method_names(), "shaped")
+
+
+class LiveChoices:
+    """argparse ``choices`` read when the options are parsed, not when the parser is made, so
+    that what plugins register by then (:func:`parse_run_args`) is a valid choice."""
+
+    def __init__(self, names: Callable[[], Iterable[str]]) -> None:
+        self._names = names
+
+    def __contains__(self, name: object) -> bool:
+        return name in tuple(self._names())
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(tuple(self._names()))
+
+
+EXPERIMENT_CHOICES = LiveChoices(lambda: EXPERIMENTS)
+METHOD_CHOICES = LiveChoices(method_choices)
 
 
 def register_experiment(spec: ExperimentSpec) -> None:
@@ -143,7 +170,8 @@ class RunConfig:
             say; other methods ignore it). cca keeps at most min(d_S, d_T); a kernel CCA has
             as many directions as its subsample of pairs, so kcca-* keep what is asked.
         plugins: Python modules (names, or paths of .py files) imported before anything else,
-            to register robots, tasks or experiments of your own (docs/extending.md).
+            to register robots, tasks, experiments or embedding methods of your own
+            (docs/extending.md).
         out: output folder for results.json and curve.png.
         cache: folder caching learned skills across runs.
     """
@@ -175,7 +203,7 @@ class RunConfig:
     def __post_init__(self) -> None:
         load_plugins(self.plugins)   # what they register is what the rest is checked against
         _choose("experiment", self.experiment, tuple(EXPERIMENTS))
-        _choose("method", self.method, METHODS)
+        _choose("method", self.method, method_choices())
         _choose("alignment", self.alignment, ALIGNMENTS)
         _choose("transfer scale", self.transfer_scale, TRANSFER_SCALES)
         for p in self.proxies or ():
@@ -259,10 +287,9 @@ def _field_help() -> dict[str, str]:
 def add_run_args(parser: argparse.ArgumentParser) -> None:
     """The experiment options, documented from :class:`RunConfig`."""
     h, d = _field_help(), RunConfig()
-    # EXPERIMENTS itself, not a copy: what the plugins register counts (parse_run_args)
-    parser.add_argument("--experiment", choices=EXPERIMENTS, default=d.experiment,
+    parser.add_argument("--experiment", choices=EXPERIMENT_CHOICES, default=d.experiment,
                         help=h["experiment"])
-    parser.add_argument("--method", choices=METHODS, default=d.method, help=h["method"])
+    parser.add_argument("--method", choices=METHOD_CHOICES, default=d.method, help=h["method"])
     parser.add_argument("--alignment", choices=ALIGNMENTS, default=d.alignment,
                         help=h["alignment"])
     parser.add_argument("--proxies", nargs="+", default=None, help=h["proxies"])
@@ -342,6 +369,7 @@ def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
     return RunConfig(**kwargs)
 
 
-__all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "EXPERIMENTS", "METHODS", "TRANSFER_SCALES",
+__all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "EXPERIMENTS", "EXPERIMENT_CHOICES",
+           "METHODS", "METHOD_CHOICES", "TRANSFER_SCALES", "LiveChoices", "method_choices",
            "AlphaSchedule", "ExperimentSpec", "RunConfig", "add_embedding_args", "add_plugin_args",
            "add_run_args", "parse_run_args", "register_experiment", "run_config_from_args"]

@@ -1,5 +1,5 @@
 """Plugins: Python modules a run imports before it reads its options, to register robots,
-tasks or experiments of the user's own (``--plugins``; docs/extending.md).
+tasks, experiments or embedding methods of the user's own (``--plugins``; docs/extending.md).
 
 A plugin is a module name importable from ``sys.path`` (``my_lab.tasks``) or the path of a
 ``.py`` file. Importing it runs it, so a plugin is the user's own code, as trusted as any script

@@ -15,6 +15,7 @@ from services.launcher import run_config_argv
 from tests.transport._procs import REPO_ROOT, Child
 
 EXAMPLE = "docs/examples/late_reach.py"
+METHOD_EXAMPLE = "docs/examples/pca_regression.py"
 TINY = ["--T", "20", "--samples", "2", "--skill-iterations", "1", "--iterations", "1",
         "--embedding-epochs", "2"]
 
@@ -60,16 +61,19 @@ def test_an_unknown_experiment_without_its_plugin_is_refused():
 
 
 @pytest.mark.slow
-def test_the_example_plugin_runs_in_process_and_distributed(tmp_path):
+def test_the_example_plugins_run_in_process_and_distributed_alike(tmp_path):
+    # a task, an experiment and an embedding method of the examples', in every process
     outs = {}
     for mode in ("inproc", "distributed"):
         outs[mode] = tmp_path / mode
-        argv = ["run_local.py", "--plugins", EXAMPLE, "--experiment", "late_reach", *TINY,
-                "--out", str(outs[mode]), "--cache", str(tmp_path / "cache")]
+        argv = ["run_local.py", "--plugins", EXAMPLE, METHOD_EXAMPLE, "--experiment",
+                "late_reach", "--method", "pca-regression", *TINY, "--out", str(outs[mode]),
+                "--cache", str(tmp_path / "cache")]
         with Child(argv + (["--inproc"] if mode == "inproc" else [])) as child:
             assert child.wait(240) == 0, child.transcript()
     runs = {m: json.loads((out / "results.json").read_text()) for m, out in outs.items()}
-    assert runs["inproc"]["experiment"] == runs["distributed"]["experiment"] == "late_reach"
+    for run in runs.values():
+        assert (run["experiment"], run["method"]) == ("late_reach", "pca-regression")
     assert runs["distributed"]["extra"]["mode"] == "distributed"
     assert runs["inproc"]["extra"]["cost"] == runs["distributed"]["extra"]["cost"]
     assert Path(REPO_ROOT / EXAMPLE).is_file()

@@ -32,6 +32,8 @@ from common.embedding.factory import (
     fit_embedding,
     fit_embedding_em,
     fit_embedding_logged,
+    method_names,
+    register_method,
 )
 from common.embedding.ifs import IFSConfig
 from common.embedding.kcca import KCCAConfig
@@ -54,6 +56,7 @@ from common.embedding.uma import UMAConfig
 
 __all__ = [
     "ALL_TASKS", "METHODS", "AlignmentReport", "CCAConfig", "DirectConfig", "Embedding",
+    "method_names", "register_method",
     "EmbeddingConfig", "EpochLog", "FeatureSpread", "FitResult", "IFSConfig", "KCCAConfig",
     "MappedEmbedding", "Normalizer", "Pairing", "ProbeResult", "ProxyData", "RandomConfig",
     "TrajKey", "UMAConfig", "alignment_report", "condition_feature_targets",

@@ -1,7 +1,9 @@
-"""One entry point that fits any method on proxy data: `fit_embedding(method, data, ...)`."""
+"""One entry point that fits any method on proxy data: `fit_embedding(method, data, ...)`, and
+the registry of methods it draws on (`register_method` adds one: docs/extending.md)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from common.embedding.baselines import (
@@ -23,6 +25,7 @@ from common.embedding.uma import UMAConfig, fit_uma
 
 METHODS = ("ifs", "random", "cca", "kcca-linear", "kcca-quad", "kcca-rbf", "uma", "direct",
            "none")
+"""The built-in methods (the paper's and its baselines); `method_names` adds registered ones."""
 MEMBER_SEED_STRIDE = 1000
 """Member k of an ensemble is fitted with seed ``seed + MEMBER_SEED_STRIDE · k``."""
 
@@ -47,6 +50,30 @@ class EmbeddingConfig:
     uma: UMAConfig = field(default_factory=UMAConfig)
     direct: DirectConfig = field(default_factory=DirectConfig)
     random: RandomConfig = field(default_factory=RandomConfig)
+
+
+Norms = tuple[Normalizer, Normalizer]
+Fit = Callable[["ProxyData", "Pairing", "EmbeddingConfig", int, Norms], FitResult]
+"""How a method fits: (proxy data, pairing, settings, seed, the two sides' normalisers) → fit.
+The normalisers are fitted already (on all proxy states of each robot); a fit maps the
+normalised states, and its `MappedEmbedding` holds them."""
+
+
+def register_method(name: str, fit: Fit) -> None:
+    """Make `fit` the method `name` for every command (a plugin's way to a new embedding
+    method: docs/extending.md). Its embedding must be made of the maps of
+    `common.embedding.maps`, so that it travels over the wire as plain arrays. Raises
+    ValueError if the name is taken or not of letters, digits, `_` and `-`."""
+    if not name or not name.replace("_", "").replace("-", "").isalnum():
+        raise ValueError(f"a method name is letters, digits, _ and -, got {name!r}")
+    if name in _FITS or name == "shaped":
+        raise ValueError(f"a method named {name!r} is registered already")
+    _FITS[name] = fit
+
+
+def method_names() -> tuple[str, ...]:
+    """Every method `fit_embedding` knows: the built-in ones, then those registered."""
+    return tuple(_FITS)
 
 
 def fit_embedding_logged(method: str, data: ProxyData, pairing: Pairing | None = None,
@@ -100,23 +127,33 @@ def ensemble(fits: list[FitResult]) -> FitResult:
                      {**fits[0].info, "members": len(fits)})
 
 
+def _kcca(kind: str) -> Fit:
+    def fit(data: ProxyData, pairing: Pairing, cfg: EmbeddingConfig, seed: int,
+            norms: Norms) -> FitResult:
+        return fit_kcca(kind, data, pairing, cfg.kcca, seed, norms)
+    return fit
+
+
+_FITS: dict[str, Fit] = {
+    "ifs": lambda data, pairing, cfg, seed, norms: fit_ifs(data, pairing, cfg.ifs, seed, norms),
+    "random": lambda data, pairing, cfg, seed, norms: fit_random(data, pairing, cfg.random, seed,
+                                                                  norms),
+    "cca": lambda data, pairing, cfg, _seed, norms: fit_cca(data, pairing, cfg.cca, norms),
+    **{f"kcca-{kind}": _kcca(kind) for kind in ("linear", "quad", "rbf")},
+    "uma": lambda data, pairing, cfg, seed, norms: fit_uma(data, pairing, cfg.uma, seed, norms),
+    "direct": lambda data, pairing, cfg, seed, norms: fit_direct(data, pairing, cfg.direct, seed,
+                                                                  norms),
+    "none": lambda data, pairing, _cfg, _seed, norms: fit_none(data, pairing, norms),
+}
+assert tuple(_FITS) == METHODS
+
+
 def _fit_one(method: str, data: ProxyData, pairing: Pairing, cfg: EmbeddingConfig, seed: int,
-             norms: tuple[Normalizer, Normalizer]) -> FitResult:
-    if method == "ifs":
-        return fit_ifs(data, pairing, cfg.ifs, seed, norms)
-    if method == "cca":
-        return fit_cca(data, pairing, cfg.cca, norms)
-    if method.startswith("kcca-") and method in METHODS:
-        return fit_kcca(method.removeprefix("kcca-"), data, pairing, cfg.kcca, seed, norms)
-    if method == "uma":
-        return fit_uma(data, pairing, cfg.uma, seed, norms)
-    if method == "direct":
-        return fit_direct(data, pairing, cfg.direct, seed, norms)
-    if method == "random":
-        return fit_random(data, pairing, cfg.random, seed, norms)
-    if method == "none":
-        return fit_none(data, pairing, norms)
-    raise ValueError(f"unknown embedding method {method!r}; choose one of {METHODS}")
+             norms: Norms) -> FitResult:
+    fit = _FITS.get(method)
+    if fit is None:
+        raise ValueError(f"unknown embedding method {method!r}; choose one of {method_names()}")
+    return fit(data, pairing, cfg, seed, norms)
 
 
 def fit_embedding(method: str, data: ProxyData, pairing: Pairing | None = None,

@@ -17,7 +17,8 @@ from common.evaluation.plan import DEFAULT_ITERATIONS, DEFAULT_SEEDS, SweepConfi
 from common.evaluation.report import write_report
 from common.experiment import (
     ALIGNMENTS,
-    EXPERIMENTS,
+    EXPERIMENT_CHOICES,
+    METHOD_CHOICES,
     METHODS,
     TRANSFER_SCALES,
     RunConfig,
@@ -35,8 +36,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="python -m common.evaluation",
                                 description=__doc__.splitlines()[0])
     h, d = _field_help(), RunConfig()
-    p.add_argument("--experiment", choices=EXPERIMENTS, required=True)
-    p.add_argument("--methods", nargs="+", choices=METHODS, default=list(METHODS))
+    p.add_argument("--experiment", choices=EXPERIMENT_CHOICES, required=True)
+    p.add_argument("--methods", nargs="+", choices=METHOD_CHOICES, default=list(METHODS),
+                   help="default: every built-in method; a plugin's may be named too")
     p.add_argument("--alignments", nargs="+", choices=ALIGNMENTS, default=list(ALIGNMENTS))
     p.add_argument("--ablation", action="store_true",
                    help="also train ifs on each single proxy task (button)")
