@@ -77,3 +77,15 @@ def test_the_example_plugins_run_in_process_and_distributed_alike(tmp_path):
     assert runs["distributed"]["extra"]["mode"] == "distributed"
     assert runs["inproc"]["extra"]["cost"] == runs["distributed"]["extra"]["cost"]
     assert Path(REPO_ROOT / EXAMPLE).is_file()
+
+
+def test_a_learner_refits_rather_than_serve_a_fit_made_by_other_plugin_code(tmp_path):
+    from services.embedding_learner.core import fit_provenance
+
+    plugin = tmp_path / "method_plugin.py"
+    plugin.write_text("A = 1\n")
+    assert "plugins" not in fit_provenance()       # stored fits of plain runs stay valid
+    before = fit_provenance([str(plugin)])
+    plugin.write_text("A = 2\n")
+    after = fit_provenance([str(plugin)])
+    assert before["code"] == after["code"] and before["plugins"] != after["plugins"]

@@ -22,7 +22,7 @@ import logging
 import os
 import threading
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,6 +32,7 @@ from common import wire
 from common.embedding import ProxyData, TrajKey
 from common.experiment import RunConfig
 from common.pipeline import learn_embedding, skill_spec
+from common.plugins import plugins_digest
 from common.skills import RUN_CODE, code_fingerprint
 from common.versions import RESULT_PACKAGES, package_versions
 from services.messages import check_demo, layout, pairing_message, weights_message
@@ -144,19 +145,24 @@ class Published:
         return self.weights.source_robot, self.weights.target_robot
 
 
-def fit_provenance() -> dict[str, object]:
-    """What made a fit besides its data and configuration: the run code's fingerprint and the
-    versions of the packages that change results (a fit is reused only under both)."""
-    return {"code": code_fingerprint(RUN_CODE), "versions": package_versions(RESULT_PACKAGES)}
+def fit_provenance(plugins: Sequence[str] = ()) -> dict[str, object]:
+    """What made a fit besides its data and configuration: the run code's fingerprint, the
+    versions of the packages that change results and, with plugins, a hash of their code (a
+    fit is reused only under all of them)."""
+    made_by: dict[str, object] = {"code": code_fingerprint(RUN_CODE),
+                                  "versions": package_versions(RESULT_PACKAGES)}
+    if plugins:
+        made_by["plugins"] = plugins_digest(plugins)
+    return made_by
 
 
 class FitStore:
     """The latest fit per pair: weights and pairing as wire messages, their data digest and
     their provenance (:func:`fit_provenance`)."""
 
-    def __init__(self, folder: Path) -> None:
+    def __init__(self, folder: Path, plugins: Sequence[str] = ()) -> None:
         self.folder = folder
-        self.provenance = fit_provenance()
+        self.provenance = fit_provenance(plugins)
         folder.mkdir(parents=True, exist_ok=True)
 
     def _paths(self, pair: Pair) -> tuple[Path, Path, Path]:
@@ -209,7 +215,7 @@ class LearnerCore:
         self.cfg, self.header, self.say = cfg, header, say
         self.source = cfg.spec.source_robot
         self.store = TrajectoryStore(data_dir / "proxy", self.check)
-        self.fits = FitStore(data_dir / "fits" / fit_tag(cfg))
+        self.fits = FitStore(data_dir / "fits" / fit_tag(cfg), cfg.plugins)
         self.latest: dict[Pair, Published] = self.fits.load_all()
 
     def check(self, msg: wire.ProxyTrajectory) -> None:
