@@ -19,8 +19,6 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from types import ModuleType
 
-from common.skills import code_digest
-
 _LOADED: dict[str, ModuleType] = {}
 
 
@@ -42,6 +40,8 @@ def plugins_in_argv(argv: Sequence[str] | None = None) -> list[str]:
 def plugins_digest(names: Iterable[str]) -> str | None:
     """A hash of the plugins' source (what of it can change a result: ``code_digest``), so a
     run made with an edited plugin is not taken for one made before; None without plugins."""
+    from common.skills import code_digest  # here: common.skills imports what imports this
+
     names = list(names)
     if not names:
         return None
