@@ -89,3 +89,13 @@ def test_a_learner_refits_rather_than_serve_a_fit_made_by_other_plugin_code(tmp_
     plugin.write_text("A = 2\n")
     after = fit_provenance([str(plugin)])
     assert before["code"] == after["code"] and before["plugins"] != after["plugins"]
+
+
+def test_ilqg_alone_learns_a_plugin_task(tmp_path):
+    argv = ["-m", "common.trajopt.experiment", "--plugins", EXAMPLE, "--robot", "arm4",
+            "--task", "late_reach", "--cost", "sparse", "--iterations", "1", "--seeds", "0",
+            "--T", "20", "--out", str(tmp_path)]
+    with Child(argv) as child:
+        assert child.wait(120) == 0, child.transcript()
+    payload = json.loads((tmp_path / "results.json").read_text())
+    assert len(payload["per_seed"]["0"]["logs"]) == 1
