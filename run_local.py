@@ -36,9 +36,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def run_demos(out: Path) -> int:
     """A scripted episode of every robot × task, saved as PNG strips under ``out``."""
     from common.envs import PAIRS
+    from common.envs.controllers import SCRIPTS
     from common.envs.demo import DemoArgs, run_demo
 
     for robot, task in PAIRS:
+        if task not in SCRIPTS:   # a plugin's task: nobody scripted it
+            print(f"{robot:8s} {task:7s} no scripted controller: skipped", flush=True)
+            continue
         path, ok = run_demo(DemoArgs(robot, task, str(out)))
         print(f"{robot:8s} {task:7s} {'success' if ok else 'no success':10s} {path}", flush=True)
     return 0
