@@ -3,9 +3,9 @@ tasks, experiments or embedding methods of the user's own (``--plugins``; docs/e
 
 A plugin is a module name importable from ``sys.path`` (``my_lab.tasks``) or the path of a
 ``.py`` file. Importing it runs it, so a plugin is the user's own code, as trusted as any script
-they run; nothing received over the wire or read from a cache ever names one. Each is imported
-once per process; every process of a distributed run imports the run's plugins (the launcher
-passes ``--plugins`` on to its services).
+they run; only a command line (or a ``RunConfig`` made in code) names one, never a message or a
+file the library reads. Each is imported once per process; every process of a distributed run
+imports the run's plugins (the launcher passes ``--plugins`` on to its services).
 """
 
 from __future__ import annotations

@@ -99,3 +99,13 @@ def test_ilqg_alone_learns_a_plugin_task(tmp_path):
         assert child.wait(120) == 0, child.transcript()
     payload = json.loads((tmp_path / "results.json").read_text())
     assert len(payload["per_seed"]["0"]["logs"]) == 1
+
+
+def test_the_robot_example_registers_a_five_link_arm():
+    code = ("from common.plugins import load_plugins; load_plugins(['docs/examples/arm5.py']); "
+            "from common.envs import make_env; from common.experiment import RunConfig; "
+            "env = make_env('arm5', 'peg', T=10); "
+            "print('dims', env.dX, env.dU, RunConfig(experiment='arm5_button').spec.target_robot)")
+    with Child(["-c", code]) as child:
+        assert child.wait(60) == 0, child.transcript()
+        assert "dims 10 5 arm5" in child.transcript()   # 5 angles + 5 velocities; 5 motors
