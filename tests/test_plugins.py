@@ -109,3 +109,11 @@ def test_the_robot_example_registers_a_five_link_arm():
     with Child(["-c", code]) as child:
         assert child.wait(60) == 0, child.transcript()
         assert "dims 10 5 arm5" in child.transcript()   # 5 angles + 5 velocities; 5 motors
+
+
+def test_help_lists_what_the_plugins_register():
+    with Child(["run_local.py", "--plugins", "docs/examples/arm5.py", METHOD_EXAMPLE,
+                "--help"]) as child:
+        assert child.wait(60) == 0, child.transcript()
+        text = child.transcript()
+    assert "arm5_button" in text and "pca-regression" in text
