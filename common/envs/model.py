@@ -11,7 +11,8 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import asdict
+from dataclasses import asdict, replace
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -32,9 +33,11 @@ def model_files(robot: RobotSpec, task: TaskSpec) -> tuple[str, ...]:
 def model_digest(robot: RobotSpec, task: TaskSpec) -> str:
     """A hash of everything that makes ``robot`` doing ``task``: both specs and the bytes of
     their XML files, wherever those live (a registered task's may be outside ``assets/`` and
-    the code fingerprint), so that a skill cache never serves an edited robot or task."""
-    h = hashlib.sha256(json.dumps([asdict(robot), asdict(task)], sort_keys=True,
-                                  default=str).encode())
+    the code fingerprint), so that a skill cache never serves an edited robot or task. Files
+    count by their names and bytes, not their folders: a checkout moved keeps its keys."""
+    specs = [asdict(replace(robot, fragments=tuple(Path(f).name for f in robot.fragments))),
+             asdict(replace(task, fragment=Path(task.fragment).name))]
+    h = hashlib.sha256(json.dumps(specs, sort_keys=True, default=str).encode())
     for name in model_files(robot, task):
         h.update(assets.path(name).read_bytes())
     return h.hexdigest()[:16]

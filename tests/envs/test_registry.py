@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+import assets
 from common.envs import PAIRS, ROBOTS, TASKS, make_env, register_robot, register_task
 from common.envs.tasks import Placement, PointSuccess, PointTerm, TaskSpec
 from common.experiment import (
@@ -95,3 +96,17 @@ def test_an_experiment_needs_its_robots_to_do_its_tasks():
     register_experiment(spec)
     cfg = RunConfig(experiment="tapx")
     assert cfg.spec.test_task == "tap" and cfg.proxy_tasks == ("push",)
+
+
+def test_a_skill_key_does_not_depend_on_where_the_task_file_lies(tmp_path):
+    for folder in ("a", "b"):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "tap.xml").write_bytes(assets.path("reach.xml").read_bytes())
+    keys = []
+    for folder in ("a", "b"):
+        TASKS.pop("tap", None)
+        register_task(replace(TAP, fragment=str(tmp_path / folder / "tap.xml")), robots=("arm3",))
+        keys.append(SkillSpec("arm3", "tap", (0, 1)).key())
+    assert keys[0] == keys[1]
+    (tmp_path / "b" / "tap.xml").write_text(assets.path("reach.xml").read_text() + "<!-- -->")
+    assert SkillSpec("arm3", "tap", (0, 1)).key() != keys[1]   # but on what it holds
