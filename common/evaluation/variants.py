@@ -8,8 +8,10 @@ root replacing the same seed of the same name in an earlier one) and prints a
 Markdown table: per setting, the seeds, the mean success at the given iterations and the AUC
 with 95% bootstrap intervals over seeds, and the AUC difference to the baseline paired by seed
 (``--paired-at I`` adds the difference in success at iteration I, paired likewise: where a bar
-is read at one iteration); ``--plot PNG`` also draws the settings' mean curves; ``--seeds``
-keeps only the runs of the seeds it names (a block of fresh seeds, say, beside the whole).
+is read at one iteration; ``--window A B`` the mean success over iterations A to B and its
+difference, paired: where a setting can change only part of a run); ``--plot PNG`` also draws
+the settings' mean curves; ``--seeds`` keeps only the runs of the seeds it names (a block of
+fresh seeds, say, beside the whole).
 Only the seeds every setting ran are used, so that the rows compare like with like; seeds
 missing somewhere are named.
 """
@@ -81,20 +83,34 @@ def _success_at(runs: dict[int, RunResults], seeds: Sequence[int], i: int) -> np
     return np.array([runs[s].success_rate[i - 1] for s in seeds])
 
 
+def _window_mean(runs: dict[int, RunResults], seeds: Sequence[int],
+                 window: tuple[int, int]) -> np.ndarray:
+    """Each seed's mean success over iterations ``window[0]`` to ``window[1]`` (1-based)."""
+    a, b = window
+    return np.array([np.mean(runs[s].success_rate[a - 1:b]) for s in seeds])
+
+
 def variants_table(settings: dict[str, dict[int, RunResults]], baseline: str,
-                   at: Sequence[int], paired_at: Sequence[int] = (), digits: int = 2) -> str:
+                   at: Sequence[int], paired_at: Sequence[int] = (), digits: int = 2,
+                   window: tuple[int, int] | None = None) -> str:
     """The Markdown table over the seeds common to every setting; ``paired_at``: iterations
     whose success difference to the baseline, paired by seed, gets a column after AUC's;
-    ``digits``: decimal places of every figure."""
+    ``window``: iterations (first, last; 1-based) whose mean success, and its difference to the
+    baseline paired by seed, get two columns at the end; ``digits``: decimal places of every
+    figure."""
     if baseline not in settings:
         raise ValueError(f"no setting {baseline!r}; have {', '.join(settings)}")
     seeds = common_seeds(settings)
     shortest = min(len(runs[s].success_rate) for runs in settings.values() for s in seeds)
-    if bad := [i for i in (*at, *paired_at) if not 1 <= i <= shortest]:
+    if bad := [i for i in (*at, *paired_at, *(window or ())) if not 1 <= i <= shortest]:
         raise ValueError(f"iterations {bad} outside 1..{shortest} (the shortest run)")
+    if window is not None and window[0] > window[1]:
+        raise ValueError(f"the window {window[0]}..{window[1]} is empty")
     sums = summaries(settings)
     head = ["setting", "seeds", *(f"success @{i}" for i in at), "AUC",
-            f"AUC minus {baseline}, paired", *(f"@{i} minus {baseline}, paired" for i in paired_at)]
+            f"AUC minus {baseline}, paired", *(f"@{i} minus {baseline}, paired" for i in paired_at),
+            *((f"mean @{window[0]}–{window[1]}", f"mean @{window[0]}–{window[1]} minus "
+               f"{baseline}, paired") if window else ())]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for name, runs in settings.items():
         cells = [name, f"{len(seeds)}"]
@@ -106,6 +122,12 @@ def variants_table(settings: dict[str, dict[int, RunResults]], baseline: str,
         cells.append(diff.text("+", digits) if diff else "—")
         for i in paired_at:
             d = _success_at(runs, seeds, i) - _success_at(settings[baseline], seeds, i)
+            cells.append(Interval(*map(float, bootstrap_ci(d))).text("+", digits)
+                         if name != baseline else "—")
+        if window is not None:
+            mine = _window_mean(runs, seeds, window)
+            cells.append(Interval(*map(float, bootstrap_ci(mine))).text(digits=digits))
+            d = mine - _window_mean(settings[baseline], seeds, window)
             cells.append(Interval(*map(float, bootstrap_ci(d))).text("+", digits)
                          if name != baseline else "—")
         lines.append("| " + " | ".join(cells) + " |")
@@ -128,6 +150,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--paired-at", nargs="+", type=int, default=[], metavar="I",
                    help="iterations (1-based) whose success minus the baseline's, paired by "
                         "seed, gets a column (default none)")
+    p.add_argument("--window", nargs=2, type=int, default=None, metavar=("A", "B"),
+                   help="also the mean success over iterations A to B (1-based, inclusive) and "
+                        "its difference to the baseline, paired by seed (default none)")
     p.add_argument("--digits", type=int, default=2, choices=range(1, 5), metavar="N",
                    help="decimal places of the figures, 1 to 4 (default 2; 3 where a rule's "
                         "threshold sits at the second place)")
@@ -147,7 +172,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if a.seeds:
             settings = select_seeds(settings, a.seeds)
-        print(variants_table(settings, a.baseline, a.at, a.paired_at, a.digits), end="")
+        window = tuple(a.window) if a.window else None
+        print(variants_table(settings, a.baseline, a.at, a.paired_at, a.digits, window), end="")
         if a.plot is not None:
             plot_variants(settings, a.plot)
     except ValueError as e:

@@ -105,3 +105,22 @@ def test_digits_sets_the_places_of_every_figure(tmp_path: Path, capsys) -> None:
     assert keep.endswith("| 0.417 [0.250, 0.600] | +0.017 [+0.000, +0.050] |")
     with pytest.raises(SystemExit):
         main([str(tmp_path), "--baseline", "base", "--digits", "7"])
+
+
+def test_window_adds_the_mean_over_iterations_and_its_paired_difference(tmp_path: Path) -> None:
+    for seed, (b, k) in enumerate(((0.2, 0.5), (0.6, 0.6), (0.4, 0.7))):
+        _write(tmp_path, "base", seed, [0.0, b, b])
+        _write(tmp_path, "late", seed, [0.0, k, b])     # only iteration 2 differs
+    table = variants_table(load_settings([tmp_path]), "base", at=[2], window=(2, 3))
+    head, _, *rows = table.splitlines()
+    assert head.endswith("| mean @2–3 | mean @2–3 minus base, paired |")
+    row = {r.split(" | ")[0].strip("| "): r for r in rows}
+    # late's window means 0.35, 0.6, 0.55 (mean 0.50; with three seeds each extreme is drawn
+    # three times with probability 1/27 > 2.5%, so the interval runs from the smallest to the
+    # largest); differences 0.15, 0, 0.15 (mean 0.10)
+    assert row["late"].endswith("| 0.50 [0.35, 0.60] | +0.10 [+0.00, +0.15] |")
+    assert row["base"].endswith("| — |")
+    with pytest.raises(ValueError, match="empty"):
+        variants_table(load_settings([tmp_path]), "base", at=[2], window=(3, 2))
+    with pytest.raises(ValueError, match="outside 1..3"):
+        variants_table(load_settings([tmp_path]), "base", at=[2], window=(2, 4))
