@@ -17,7 +17,7 @@ from common.embedding import method_names
 from common.embedding.normalize import check_velocity_weight
 from common.embedding.pairing import check_min_gain
 from common.envs import PAIRS, ROBOTS, Env, make_env
-from common.plugins import load_plugins, plugins_in_argv
+from common.plugins import add_plugin_args, check_new_name, load_plugins, plugins_in_argv
 from common.trajopt.algorithm import ILQGConfig
 from common.trajopt.experiment import config_for
 
@@ -105,10 +105,7 @@ def register_experiment(spec: ExperimentSpec) -> None:
     """Add ``spec`` to :data:`EXPERIMENTS` (a plugin's way to a new experiment:
     docs/extending.md). Raises ValueError if the name is taken or a robot cannot do one of
     its tasks (register those first: :mod:`common.envs.registry`)."""
-    if not spec.name or not spec.name.replace("_", "").isalnum():
-        raise ValueError(f"an experiment name is letters, digits and _, got {spec.name!r}")
-    if spec.name in EXPERIMENTS:
-        raise ValueError(f"an experiment named {spec.name!r} is registered already")
+    check_new_name("experiment", spec.name, EXPERIMENTS)
     if not spec.proxies or spec.test_task in spec.proxies:
         raise ValueError(f"experiment {spec.name!r}: needs proxy tasks, and its test task "
                          f"{spec.test_task!r} not among them")
@@ -305,12 +302,6 @@ def add_run_args(parser: argparse.ArgumentParser) -> None:
     add_plugin_args(parser)
     parser.add_argument("--out", type=Path, default=d.out, help=h["out"])
     parser.add_argument("--cache", type=Path, default=d.cache, help=h["cache"])
-
-
-def add_plugin_args(parser: argparse.ArgumentParser) -> None:
-    """``--plugins``; a command that has it parses with :func:`parse_run_args`."""
-    parser.add_argument("--plugins", nargs="+", default=(), metavar="MODULE_OR_FILE",
-                        help=_field_help()["plugins"])
 
 
 def parse_run_args(parser: argparse.ArgumentParser,

@@ -21,6 +21,26 @@ from types import ModuleType
 
 _LOADED: dict[str, ModuleType] = {}
 
+PLUGINS_HELP = ("Python modules (names, or paths of .py files) imported before anything else, "
+                "to register robots, tasks, experiments or embedding methods of your own "
+                "(docs/extending.md)")
+
+
+def add_plugin_args(parser: argparse.ArgumentParser) -> None:
+    """``--plugins``, as every command takes it (read first by :func:`plugins_in_argv`)."""
+    parser.add_argument("--plugins", nargs="+", default=(), metavar="MODULE_OR_FILE",
+                        help=PLUGINS_HELP)
+
+
+def check_new_name(what: str, name: str, taken: Iterable[str], also: str = "_") -> None:
+    """The rule every registry keeps: a new ``what``'s name is letters, digits and the
+    characters of ``also``, and not ``taken`` already (ValueError saying which is broken)."""
+    if not name or not name.translate({ord(c): None for c in also}).isalnum():
+        allowed = "letters, digits" + "".join(f", {c}" for c in also)
+        raise ValueError(f"a {what} name is {allowed}, got {name!r}")
+    if name in taken:
+        raise ValueError(f"a {what} named {name!r} is registered already")
+
 
 def load_plugins(names: Iterable[str]) -> list[ModuleType]:
     """Import each plugin (a module name or a ``.py`` path) once; returns the modules.
@@ -32,7 +52,7 @@ def plugins_in_argv(argv: Sequence[str] | None = None) -> list[str]:
     """The plugins a command line names with ``--plugins`` (default: this process's), read
     before the rest of it so that the options can be checked against what they register."""
     p = argparse.ArgumentParser(add_help=False)
-    p.add_argument("--plugins", nargs="+", default=[])
+    add_plugin_args(p)
     ns, _ = p.parse_known_args(sys.argv[1:] if argv is None else list(argv))
     return list(ns.plugins)
 

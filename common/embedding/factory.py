@@ -22,6 +22,7 @@ from common.embedding.maps import EnsembleMap
 from common.embedding.normalize import DEFAULT_STD_FLOOR, Normalizer
 from common.embedding.pairing import Pairing, dtw_repair, same_pairs, time_pairing
 from common.embedding.uma import UMAConfig, fit_uma
+from common.plugins import check_new_name
 
 METHODS = ("ifs", "random", "cca", "kcca-linear", "kcca-quad", "kcca-rbf", "uma", "direct",
            "none")
@@ -64,10 +65,7 @@ def register_method(name: str, fit: Fit) -> None:
     method: docs/extending.md). Its embedding must be made of the maps of
     `common.embedding.maps`, so that it travels over the wire as plain arrays. Raises
     ValueError if the name is taken or not of letters, digits, `_` and `-`."""
-    if not name or not name.replace("_", "").replace("-", "").isalnum():
-        raise ValueError(f"a method name is letters, digits, _ and -, got {name!r}")
-    if name in _FITS or name == "shaped":
-        raise ValueError(f"a method named {name!r} is registered already")
+    check_new_name("method", name, (*_FITS, "shaped"), also="_-")
     _FITS[name] = fit
 
 

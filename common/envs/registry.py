@@ -12,6 +12,7 @@ from collections.abc import Iterable
 import assets
 from common.envs.robots import ROBOTS, RobotSpec
 from common.envs.tasks import PAIRS, TASKS, TEST_CONDITIONS, TRAIN_CONDITIONS, TaskSpec
+from common.plugins import check_new_name
 
 ACTUATIONS = ("torque", "tendon")
 
@@ -20,7 +21,7 @@ def register_robot(spec: RobotSpec) -> None:
     """Add ``spec`` to :data:`ROBOTS` (it does no task yet: name it in :func:`register_task`
     or :func:`allow_pair`). Raises ValueError if the name is taken or the spec is inconsistent,
     FileNotFoundError if a fragment is missing."""
-    _check_new("robot", spec.name, ROBOTS)
+    check_new_name("robot", spec.name, ROBOTS)
     if spec.actuation not in ACTUATIONS:
         raise ValueError(f"robot {spec.name!r}: actuation must be one of {ACTUATIONS}, "
                          f"got {spec.actuation!r}")
@@ -36,7 +37,7 @@ def register_task(spec: TaskSpec, robots: Iterable[str]) -> None:
     """Add ``spec`` to :data:`TASKS`, done by each of ``robots``. Raises ValueError if the
     name is taken, a robot is unknown or the task has not one placement per condition,
     FileNotFoundError if its fragment (an asset name or an absolute path) is missing."""
-    _check_new("task", spec.name, TASKS)
+    check_new_name("task", spec.name, TASKS)
     robots = tuple(robots)
     for robot in robots:
         if robot not in ROBOTS:
@@ -61,10 +62,3 @@ def allow_pair(robot: str, task: str) -> None:
         raise ValueError(f"unknown robot {robot!r} or task {task!r}")
     if (robot, task) not in PAIRS:
         PAIRS.append((robot, task))
-
-
-def _check_new(what: str, name: str, registry: dict) -> None:
-    if not name or not name.replace("_", "").isalnum():
-        raise ValueError(f"a {what} name is letters, digits and _, got {name!r}")
-    if name in registry:
-        raise ValueError(f"a {what} named {name!r} is registered already")

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from common.plugins import load_plugins
+from common.plugins import add_plugin_args, load_plugins
 from common.trajopt.algorithm import ILQGConfig, IterationLog, run_ilqg
 from common.trajopt.io import save_policies
 
@@ -119,9 +119,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         kind = int if name == "num_samples" else float
         p.add_argument("--" + name.replace("_", "-"), dest=name, type=kind, default=None,
                        help=f"override ILQGConfig.{name}")
-    p.add_argument("--plugins", nargs="+", default=(), metavar="MODULE_OR_FILE",
-                   help="Python modules or .py files imported first, to register robots or "
-                        "tasks of your own (docs/extending.md)")
+    add_plugin_args(p)
     ns = p.parse_args(argv)
     load_plugins(ns.plugins)
     return ns
