@@ -13,7 +13,7 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 from common.embedding import METHODS as EMBEDDING_METHODS
-from common.embedding import method_names
+from common.embedding import canonical_method_names, method_names
 from common.embedding.normalize import check_velocity_weight
 from common.embedding.pairing import check_min_gain
 from common.envs import PAIRS, ROBOTS, Env, make_env
@@ -24,7 +24,8 @@ from common.trajopt.experiment import config_for
 METHODS = (*EMBEDDING_METHODS, "shaped")
 """The built-in methods of a run; `method_choices` adds those plugins register."""
 CANONICAL_METHODS = ("cca", "kcca-linear", "kcca-quad", "kcca-rbf")
-"""The methods whose embedding is canonical directions, and so read ``RunConfig.cca_dim``."""
+"""The built-in methods whose embedding is canonical directions, and so read
+``RunConfig.cca_dim`` (with those registered ``reads_cca_dim``: ``canonical_method_names``)."""
 ALIGNMENTS = ("time", "dtw")
 TRANSFER_SCALES = ("unit", "raw")
 
@@ -164,8 +165,14 @@ class RunConfig:
             experiment's).
         cca_dim: canonical directions that cca and kcca-* keep, the most correlated first
             (default: all of them, min(d_S, d_T), 6 on both experiments; the paper does not
-            say; other methods ignore it). cca keeps at most min(d_S, d_T); a kernel CCA has
-            as many directions as its subsample of pairs, so kcca-* keep what is asked.
+            say; other methods ignore it, but for those a plugin registers reads_cca_dim).
+            cca keeps at most min(d_S, d_T); a kernel CCA has as many directions as its
+            subsample of pairs, so kcca-* keep what is asked.
+        keep_solved_from: from this target iteration on (1-based), a test condition whose
+            samples all succeeded and then not all goes back to the policy that solved it, with
+            half the step (common.trajopt.ILQGConfig.keep_solved_from; default: off; 8 measured
+            on pull in docs/results/pull-keep-solved: +0.05 at iteration 15 on fresh seeds, not
+            adopted by its rule).
         plugins: Python modules (names, or paths of .py files) imported before anything else,
             to register robots, tasks, experiments or embedding methods of your own
             (docs/extending.md).
@@ -193,6 +200,7 @@ class RunConfig:
     embedding_members: int | None = None
     velocity_weight: float | None = None
     cca_dim: int | None = None
+    keep_solved_from: int | None = None
     plugins: tuple[str, ...] = ()
     out: Path = Path("runs/latest")
     cache: Path = Path("runs/cache")
@@ -211,6 +219,8 @@ class RunConfig:
             raise ValueError(f"embedding_members must be >= 1, got {self.embedding_members}")
         if self.cca_dim is not None and self.cca_dim < 1:
             raise ValueError(f"cca_dim must be >= 1, got {self.cca_dim}")
+        if self.keep_solved_from is not None and self.keep_solved_from < 1:
+            raise ValueError(f"keep_solved_from must be >= 1, got {self.keep_solved_from}")
         check_min_gain(self.dtw_min_gain)
         if self.velocity_weight is not None:
             check_velocity_weight(self.velocity_weight)
@@ -235,9 +245,10 @@ class RunConfig:
 
     @property
     def canonical_directions(self) -> int | None:
-        """``cca_dim`` where the method reads it (CANONICAL_METHODS), else None: a run of
-        another method is the same run whatever ``cca_dim`` says."""
-        return self.cca_dim if self.method in CANONICAL_METHODS else None
+        """``cca_dim`` where the method reads it (CANONICAL_METHODS and methods registered
+        ``reads_cca_dim``), else None: a run of another method is the same run whatever
+        ``cca_dim`` says."""
+        return self.cca_dim if self.method in canonical_method_names() else None
 
     @property
     def alpha_schedule(self) -> AlphaSchedule:
@@ -256,9 +267,10 @@ class RunConfig:
 
     def ilqg(self, env: Env) -> ILQGConfig:
         """The target's optimiser settings on ``env`` (its robot's PD gains, the experiment's
-        update rejection and KL step)."""
+        update rejection and KL step, the run's keep_solved_from)."""
         return replace(config_for(env, num_samples=self.samples, seed=self.seed),
-                       reject_worse=self.spec.reject_worse, kl_step=self.spec.kl_step)
+                       reject_worse=self.spec.reject_worse, kl_step=self.spec.kl_step,
+                       keep_solved_from=self.keep_solved_from)
 
 
 def _choose(what: str, value: str, choices: tuple[str, ...]) -> None:
@@ -295,9 +307,7 @@ def add_run_args(parser: argparse.ArgumentParser) -> None:
         flag = "--" + name.replace("_", "-")
         parser.add_argument(flag, dest=name, type=int, default=getattr(d, name),
                             help=f"{h[name]} (default {getattr(d, name)})")
-    add_alpha_args(parser)
-    parser.add_argument("--transfer-scale", dest="transfer_scale", choices=TRANSFER_SCALES,
-                        default=d.transfer_scale, help=h["transfer_scale"])
+    add_target_args(parser)
     add_embedding_args(parser)
     add_plugin_args(parser)
     parser.add_argument("--out", type=Path, default=d.out, help=h["out"])
@@ -312,15 +322,20 @@ def parse_run_args(parser: argparse.ArgumentParser,
     return parser.parse_args(argv)
 
 
-def add_alpha_args(parser: argparse.ArgumentParser) -> None:
-    """``--alpha``, ``--late-alpha``, ``--decay-from`` (the transfer weight's schedule), shared
-    by every command."""
-    h = _field_help()
+def add_target_args(parser: argparse.ArgumentParser) -> None:
+    """``--alpha``, ``--late-alpha``, ``--decay-from`` (the transfer weight's schedule),
+    ``--transfer-scale`` and ``--keep-solved-from``: the target's options shared by every
+    command."""
+    h, d = _field_help(), RunConfig()
     parser.add_argument("--alpha", type=float, default=None, help=h["alpha"])
     parser.add_argument("--late-alpha", dest="late_alpha", type=float, default=None,
                         help=h["late_alpha"])
     parser.add_argument("--decay-from", dest="decay_from", type=int, default=None,
                         help=h["decay_from"])
+    parser.add_argument("--transfer-scale", dest="transfer_scale", choices=TRANSFER_SCALES,
+                        default=d.transfer_scale, help=h["transfer_scale"])
+    parser.add_argument("--keep-solved-from", dest="keep_solved_from", type=int, default=None,
+                        help=h["keep_solved_from"])
 
 
 def add_embedding_args(parser: argparse.ArgumentParser) -> None:
@@ -363,4 +378,5 @@ def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
 __all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "EXPERIMENTS", "EXPERIMENT_CHOICES",
            "METHODS", "METHOD_CHOICES", "TRANSFER_SCALES", "LiveChoices", "method_choices",
            "AlphaSchedule", "ExperimentSpec", "RunConfig", "add_embedding_args", "add_plugin_args",
-           "add_run_args", "parse_run_args", "register_experiment", "run_config_from_args"]
+           "add_run_args", "add_target_args", "parse_run_args", "register_experiment",
+           "run_config_from_args"]

@@ -210,8 +210,10 @@ class TargetCosts:
 
 def run_results(cfg: RunConfig, env: Env, logs: Sequence[IterationLog], wall_s: float,
                 command: str, mode: str) -> RunResults:
-    """The results of the target's iterations ``logs`` on ``env`` (``mode``: how it ran)."""
-    return RunResults(
+    """The results of the target's iterations ``logs`` on ``env`` (``mode``: how it ran);
+    with ``keep_solved_from``, ``kept_solved`` lists each [iteration (1-based), condition] sent
+    back to its solved policy."""
+    results = RunResults(
         experiment=cfg.experiment, method=cfg.method, alignment=cfg.alignment, seed=cfg.seed,
         success_rate=[lg.success_rate for lg in logs],
         episodes_per_iteration=cfg.samples * len(env.test_conditions), wall_s=wall_s,
@@ -220,3 +222,7 @@ def run_results(cfg: RunConfig, env: Env, logs: Sequence[IterationLog], wall_s: 
                                 "embedding_members": cfg.members,
                                 "velocity_weight": cfg.velocities,
                                 "cca_dim": cfg.canonical_directions})
+    if cfg.keep_solved_from is not None:
+        results.extra["kept_solved"] = [[lg.iteration + 1, m] for lg in logs
+                                        for m in lg.kept_solved]
+    return results

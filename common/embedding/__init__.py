@@ -29,6 +29,7 @@ from common.embedding.embedding import (
 from common.embedding.factory import (
     METHODS,
     EmbeddingConfig,
+    canonical_method_names,
     fit_embedding,
     fit_embedding_em,
     fit_embedding_logged,
@@ -56,7 +57,7 @@ from common.embedding.uma import UMAConfig
 
 __all__ = [
     "ALL_TASKS", "METHODS", "AlignmentReport", "CCAConfig", "DirectConfig", "Embedding",
-    "method_names", "register_method",
+    "canonical_method_names", "method_names", "register_method",
     "EmbeddingConfig", "EpochLog", "FeatureSpread", "FitResult", "IFSConfig", "KCCAConfig",
     "MappedEmbedding", "Normalizer", "Pairing", "ProbeResult", "ProxyData", "RandomConfig",
     "TrajKey", "UMAConfig", "alignment_report", "condition_feature_targets",

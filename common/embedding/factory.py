@@ -60,18 +60,28 @@ The normalisers are fitted already (on all proxy states of each robot); a fit ma
 normalised states, and its `MappedEmbedding` holds them."""
 
 
-def register_method(name: str, fit: Fit) -> None:
+def register_method(name: str, fit: Fit, *, reads_cca_dim: bool = False) -> None:
     """Make `fit` the method `name` for every command (a plugin's way to a new embedding
     method: docs/extending.md). Its embedding must be made of the maps of
-    `common.embedding.maps`, so that it travels over the wire as plain arrays. Raises
-    ValueError if the name is taken or not of letters, digits, `_` and `-`."""
+    `common.embedding.maps`, so that it travels over the wire as plain arrays. With
+    `reads_cca_dim`, the fit reads `config.cca.feature_dim` (a run's `--cca-dim`), which then
+    counts for its runs as for CCA's (else a run of it ignores the option). Raises ValueError
+    if the name is taken or not of letters, digits, `_` and `-`."""
     check_new_name("method", name, (*_FITS, "shaped"), also="_-")
     _FITS[name] = fit
+    if reads_cca_dim:
+        _READS_CCA_DIM.append(name)
 
 
 def method_names() -> tuple[str, ...]:
     """Every method `fit_embedding` knows: the built-in ones, then those registered."""
     return tuple(_FITS)
+
+
+def canonical_method_names() -> tuple[str, ...]:
+    """The methods that read the number of canonical directions to keep (`cca`, `kcca-*`,
+    and those registered with `reads_cca_dim`)."""
+    return tuple(m for m in _READS_CCA_DIM if m in _FITS)
 
 
 def fit_embedding_logged(method: str, data: ProxyData, pairing: Pairing | None = None,
@@ -144,6 +154,7 @@ _FITS: dict[str, Fit] = {
     "none": lambda data, pairing, _cfg, _seed, norms: fit_none(data, pairing, norms),
 }
 assert tuple(_FITS) == METHODS
+_READS_CCA_DIM: list[str] = ["cca", "kcca-linear", "kcca-quad", "kcca-rbf"]
 
 
 def _fit_one(method: str, data: ProxyData, pairing: Pairing, cfg: EmbeddingConfig, seed: int,

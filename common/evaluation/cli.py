@@ -20,12 +20,11 @@ from common.experiment import (
     EXPERIMENT_CHOICES,
     METHOD_CHOICES,
     METHODS,
-    TRANSFER_SCALES,
     RunConfig,
     _field_help,
-    add_alpha_args,
     add_embedding_args,
     add_plugin_args,
+    add_target_args,
     parse_run_args,
 )
 
@@ -48,9 +47,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     for name in SIZE_OPTIONS:
         p.add_argument("--" + name.replace("_", "-"), dest=name, type=int,
                        default=getattr(d, name), help=f"{h[name]} (default {getattr(d, name)})")
-    add_alpha_args(p)
-    p.add_argument("--transfer-scale", dest="transfer_scale", choices=TRANSFER_SCALES,
-                   default=d.transfer_scale, help=h["transfer_scale"])
+    add_target_args(p)
     add_embedding_args(p)
     add_plugin_args(p)
     p.add_argument("--out", type=Path, default=None,
@@ -71,6 +68,7 @@ def sweep_from_args(ns: argparse.Namespace) -> SweepConfig:
                      dtw_min_gain=ns.dtw_min_gain,
                      embedding_members=ns.embedding_members,
                      velocity_weight=ns.velocity_weight, cca_dim=ns.cca_dim,
+                     keep_solved_from=ns.keep_solved_from,
                      plugins=tuple(ns.plugins), cache=ns.cache, **sizes)
     out = ns.out or Path("docs/results") / ns.experiment
     return SweepConfig(ns.experiment, tuple(ns.methods), tuple(ns.alignments), ns.ablation,

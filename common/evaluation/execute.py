@@ -51,6 +51,8 @@ def config_record(cfg: RunConfig) -> dict:
     record["embedding_members"] = cfg.members
     record["velocity_weight"] = cfg.velocities
     record["cca_dim"] = cfg.canonical_directions
+    if cfg.keep_solved_from is None:  # an option that is off keeps the record it had before it
+        record.pop("keep_solved_from")
     plugins = record.pop("plugins")
     if plugins:  # a run without plugins keeps the record it had before they existed
         record["plugins"] = list(plugins)

@@ -68,6 +68,12 @@ class ILQGConfig:
             improvement is negative), discard it: take the (shrunk) step again from the policy
             before it, on that policy's own fit (a trust region; used by the pull target, whose
             tendon arm oscillates otherwise).
+        keep_solved_from: from this iteration on (1-based), a condition whose samples all
+            succeeded in one iteration and not all in the next goes back to the policy that
+            solved it: the update made from the next's samples is discarded, the solved policy
+            draws the samples again, and the step multiplier is halved. It reads only the
+            samples' own success (``env.success``). ``None``: off (the default; measured in
+            docs/results/pull-keep-solved and button-keep-solved).
     """
 
     num_samples: int = 5
@@ -99,10 +105,14 @@ class ILQGConfig:
     initial_state_var: float = 1e-6
     seed: int = 0
     reject_worse: bool = False
+    keep_solved_from: int | None = None
 
     def __post_init__(self) -> None:
         if self.num_samples < 2:
             raise ValueError("num_samples must be >= 2 (a dynamics fit needs two samples)")
+        if self.keep_solved_from is not None and self.keep_solved_from < 1:
+            raise ValueError(f"keep_solved_from must be >= 1 (1-based) or None, got "
+                             f"{self.keep_solved_from}")
         if self.init not in ("pd", "lqr"):
             raise ValueError(f"init must be 'pd' or 'lqr', got {self.init!r}")
 
@@ -122,6 +132,8 @@ class IterationLog:
         success_rate: share of the iteration's samples that succeeded.
         kl, kl_target, eta, step_mult: of each condition's update.
         seconds: wall time of the iteration; sample_s, cost_s, fit_s, lqr_s: its parts.
+        kept_solved: the conditions sent back to their solved policy by this update
+            (``ILQGConfig.keep_solved_from``).
     """
 
     iteration: int
@@ -138,6 +150,7 @@ class IterationLog:
     cost_s: float
     fit_s: float
     lqr_s: float
+    kept_solved: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -154,12 +167,15 @@ class PreviousUpdate:
 
 @dataclass
 class ConditionState:
-    """The optimiser's state for one condition (mutable; replaced field by field)."""
+    """The optimiser's state for one condition (mutable; replaced field by field).
+    ``solved``: the policy whose samples all succeeded in the last iteration, if they did
+    (kept only with ``ILQGConfig.keep_solved_from``)."""
 
     policy: LinearGaussianPolicy
     eta: float
     step_mult: float = 1.0
     previous: PreviousUpdate | None = None
+    solved: LinearGaussianPolicy | None = None
 
 
 @dataclass(frozen=True)
@@ -278,23 +294,51 @@ class ILQG:
         t1 = time.perf_counter()
         dyns = self._fit(samples)
         t2 = time.perf_counter()
+        sampled = self.policies
         results = {m: self._step(m, dyns[m], models[m], costs[m]) for m in self.conditions}
+        steps = tuple(self.states[m].step_mult for m in self.conditions)   # of these steps
+        succ = {m: [self.env.success(tr) for tr in samples[m]] for m in self.conditions}
+        kept = self._keep_solved(sampled, succ)
         t3 = time.perf_counter()
         totals = [np.array([e.total for e in exps[m]]) for m in self.conditions]
-        succ = [self.env.success(tr) for m in self.conditions for tr in samples[m]]
         log = IterationLog(
             iteration=self.iteration, conditions=self.conditions,
             cost=float(np.mean(np.concatenate(totals))),
             cost_per_condition=tuple(float(c.mean()) for c in totals),
-            success_rate=float(np.mean(succ)),
+            success_rate=float(np.mean([ok for m in self.conditions for ok in succ[m]])),
             kl=tuple(results[m].kl for m in self.conditions),
             kl_target=tuple(results[m].target_kl for m in self.conditions),
             eta=tuple(results[m].eta for m in self.conditions),
-            step_mult=tuple(self.states[m].step_mult for m in self.conditions),
-            seconds=sample_s + t3 - t0, sample_s=sample_s, cost_s=t1 - t0, fit_s=t2 - t1,
-            lqr_s=t3 - t2)
+            step_mult=steps, seconds=sample_s + t3 - t0, sample_s=sample_s, cost_s=t1 - t0,
+            fit_s=t2 - t1, lqr_s=t3 - t2, kept_solved=kept)
         self.iteration += 1
         return log
+
+    def _keep_solved(self, sampled: Mapping[int, LinearGaussianPolicy],
+                     succ: Mapping[int, Sequence[bool]]) -> tuple[int, ...]:
+        """With ``keep_solved_from``: remember each policy whose samples all succeeded, and
+        send a condition that lost its solved policy's success back to that policy; returns
+        the conditions sent back."""
+        first = self.config.keep_solved_from
+        if first is None:
+            return ()
+        kept = []
+        for m in self.conditions:
+            s = self.states[m]
+            solved, s.solved = s.solved, (sampled[m] if all(succ[m]) else None)
+            if solved is not None and s.solved is None and self.iteration + 1 >= first:
+                self._revert(m, solved)
+                kept.append(m)
+        return tuple(kept)
+
+    def _revert(self, m: int, solved: LinearGaussianPolicy) -> None:
+        """Sample ``solved`` again next iteration, with half the step and no step adaptation
+        (the last update's prediction was made for the discarded policy)."""
+        s = self.states[m]
+        s.policy, s.previous = solved, None
+        s.step_mult = max(self.config.min_step_mult, 0.5 * s.step_mult)
+        _LOG.info("iteration %d, condition %d: lost the success of its solved policy, which "
+                  "draws the next samples again", self.iteration + 1, m)
 
     def _fit(self, samples: Mapping[int, Sequence[Trajectory]]) -> dict[int, LinearDynamics]:
         X = {m: np.stack([tr.X for tr in samples[m]]) for m in self.conditions}

@@ -2,8 +2,9 @@
 
 A checkpoint holds what a restart needs to continue exactly where it stopped: every condition's
 policy, ``η`` and step multiplier, the last iteration's policy, dynamics and cost model (for the
-step adaptation), the iteration index, and optionally the dynamics prior's sample buffer and
-mixture. Files are read with ``np.load(allow_pickle=False)`` and refused on a version mismatch.
+step adaptation), the policy that solved it in the last iteration (``keep_solved_from``), the
+iteration index, and optionally the dynamics prior's sample buffer and mixture. Files are read
+with ``np.load(allow_pickle=False)`` and refused on a version mismatch.
 """
 
 from __future__ import annotations
@@ -95,6 +96,8 @@ def save_checkpoint(path: Path, opt: ILQG, include_prior: bool = True) -> None:
             _put(out, f"c{m}.prev", s.previous.policy, _POLICY)
             _put(out, f"c{m}.prev", s.previous.dynamics, _DYN)
             _put(out, f"c{m}.prev", s.previous.cost, _COST)
+        if s.solved is not None:
+            _put(out, f"c{m}.solved", s.solved, _POLICY)
     prior = opt.prior
     if include_prior and prior is not None and prior.X is not None:
         out["prior.X"], out["prior.U"] = prior.X, prior.U
@@ -110,8 +113,10 @@ def _state(data: Mapping[str, np.ndarray], m: int) -> ConditionState:
         prev = PreviousUpdate(LinearGaussianPolicy(*_get(data, f"c{m}.prev", _POLICY)),
                               LinearDynamics(*_get(data, f"c{m}.prev", _DYN)),
                               QuadraticCost(*_get(data, f"c{m}.prev", _COST)))
+    solved = (LinearGaussianPolicy(*_get(data, f"c{m}.solved", _POLICY))
+              if f"c{m}.solved.K" in data else None)
     return ConditionState(LinearGaussianPolicy(*_get(data, f"c{m}", _POLICY)),
-                          float(data[f"c{m}.eta"]), float(data[f"c{m}.step_mult"]), prev)
+                          float(data[f"c{m}.eta"]), float(data[f"c{m}.step_mult"]), prev, solved)
 
 
 def load_checkpoint(path: Path) -> Checkpoint:

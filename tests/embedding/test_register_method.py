@@ -69,3 +69,32 @@ def test_bad_or_taken_method_names_are_refused(registered):
         register_method("my method", _first_dims)
     with pytest.raises(ValueError, match="unknown method 'nope'"):
         RunConfig(method="nope")
+
+
+def _kept_dims(data, pairing, config, seed, norms) -> FitResult:
+    """f and g: the first ``config.cca.feature_dim`` (default 2) normalised dimensions."""
+    k = config.cca.feature_dim or 2
+    maps = [LinearMap(np.eye(n.dim)[:, :k], np.zeros(k)) for n in norms]
+    emb = MappedEmbedding("kept-dims", norms[0], maps[0], norms[1], maps[1],
+                          {"pairing_version": pairing.version})
+    return FitResult(emb, pairing, (), {})
+
+
+def test_a_method_registered_reading_cca_dim_gets_it_and_others_do_not(registered, data):
+    from common.embedding import canonical_method_names
+    from common.evaluation.execute import config_record
+    from common.pipeline import learn_embedding
+
+    register_method("kept-dims", _kept_dims, reads_cca_dim=True)
+    try:
+        assert "kept-dims" in canonical_method_names()
+        assert registered not in canonical_method_names()
+        three = RunConfig(method="kept-dims", proxies=("reach",), cca_dim=3)
+        assert three.canonical_directions == 3
+        assert learn_embedding(three, data).embedding.feature_dim == 3
+        assert config_record(three)["cca_dim"] == 3
+        other = RunConfig(method=registered, cca_dim=3)
+        assert other.canonical_directions is None and config_record(other)["cca_dim"] is None
+    finally:
+        factory._FITS.pop("kept-dims")
+    assert "kept-dims" not in canonical_method_names()

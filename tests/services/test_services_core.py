@@ -239,12 +239,12 @@ def test_target_feature_targets_match_inproc(tiny_cfg, tiny_skills) -> None:
 def test_run_config_argv_round_trips(tmp_path: Path) -> None:
     parser = argparse.ArgumentParser()
     add_run_args(parser)
-    for band, late, decay, k, dim in ((None, None, None, None, None), (0, 0.25, None, 1, 2),
-                                      (7, 0.25, 3, 4, 5)):
+    for band, late, decay, k, dim, keep in ((None, None, None, None, None, None),
+                                            (0, 0.25, None, 1, 2, 1), (7, 0.25, 3, 4, 5, 8)):
         cfg = RunConfig(experiment="pull", alignment="dtw", proxies=("reach",), seed=3,
                         alpha=0.5, late_alpha=late, decay_from=decay, dtw_band=band,
-                        embedding_members=k, cca_dim=dim, out=tmp_path / "o",
-                        cache=tmp_path / "c")
+                        embedding_members=k, cca_dim=dim, keep_solved_from=keep,
+                        out=tmp_path / "o", cache=tmp_path / "c")
         assert run_config_from_args(parser.parse_args(run_config_argv(cfg))) == cfg
 
 
