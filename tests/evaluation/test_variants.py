@@ -82,14 +82,25 @@ def test_seeds_keeps_only_the_named_seeds_and_refuses_an_unknown_one(tmp_path: P
     assert "no setting ran seeds [7]" in capsys.readouterr().err
 
 
-def test_paired_at_adds_the_paired_success_difference_at_an_iteration(tmp_path: Path) -> None:
+def _three_seeds(root: Path, other: str, curves) -> None:
+    """``base`` and ``other`` on seeds 0-2: ``curves(b, k)`` gives both curves of one seed from
+    the pair (0.2, 0.5), (0.6, 0.6), (0.4, 0.7)."""
     for seed, (b, k) in enumerate(((0.2, 0.5), (0.6, 0.6), (0.4, 0.7))):
-        _write(tmp_path, "base", seed, [0.0, b, 0.0])
-        _write(tmp_path, "keep", seed, [0.0, k, 0.0])
-    table = variants_table(load_settings([tmp_path]), "base", at=[2], paired_at=[2, 3])
+        base, theirs = curves(b, k)
+        _write(root, "base", seed, base)
+        _write(root, other, seed, theirs)
+
+
+def _head_and_rows(table: str) -> tuple[str, dict[str, str]]:
     head, _, *rows = table.splitlines()
+    return head, {r.split(" | ")[0].strip("| "): r for r in rows}
+
+
+def test_paired_at_adds_the_paired_success_difference_at_an_iteration(tmp_path: Path) -> None:
+    _three_seeds(tmp_path, "keep", lambda b, k: ([0.0, b, 0.0], [0.0, k, 0.0]))
+    table = variants_table(load_settings([tmp_path]), "base", at=[2], paired_at=[2, 3])
+    head, row = _head_and_rows(table)
     assert head.endswith("| @2 minus base, paired | @3 minus base, paired |")
-    row = {r.split(" | ")[0].strip("| "): r for r in rows}
     assert row["keep"].endswith("| +0.20 [+0.00, +0.30] | +0.00 [+0.00, +0.00] |")
     assert row["base"].endswith("| — | — |")
     with pytest.raises(ValueError, match="outside 1..3"):
@@ -108,13 +119,11 @@ def test_digits_sets_the_places_of_every_figure(tmp_path: Path, capsys) -> None:
 
 
 def test_window_adds_the_mean_over_iterations_and_its_paired_difference(tmp_path: Path) -> None:
-    for seed, (b, k) in enumerate(((0.2, 0.5), (0.6, 0.6), (0.4, 0.7))):
-        _write(tmp_path, "base", seed, [0.0, b, b])
-        _write(tmp_path, "late", seed, [0.0, k, b])     # only iteration 2 differs
+    # only iteration 2 differs
+    _three_seeds(tmp_path, "late", lambda b, k: ([0.0, b, b], [0.0, k, b]))
     table = variants_table(load_settings([tmp_path]), "base", at=[2], window=(2, 3))
-    head, _, *rows = table.splitlines()
+    head, row = _head_and_rows(table)
     assert head.endswith("| mean @2–3 | mean @2–3 minus base, paired |")
-    row = {r.split(" | ")[0].strip("| "): r for r in rows}
     # late's window means 0.35, 0.6, 0.55 (mean 0.50; with three seeds each extreme is drawn
     # three times with probability 1/27 > 2.5%, so the interval runs from the smallest to the
     # largest); differences 0.15, 0, 0.15 (mean 0.10)
