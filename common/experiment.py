@@ -293,25 +293,45 @@ def _field_help() -> dict[str, str]:
     return out
 
 
+Options = argparse.ArgumentParser | argparse._ArgumentGroup
+"""Where options are added: a parser, or one of its groups (``--help`` lists them apart)."""
+SIZE_OPTIONS = ("skill_iterations", "samples", "T", "dtw_rounds", "embedding_epochs")
+"""The integer options that size a run, shared by every command."""
+
+
+def _with_default(text: str, value: object) -> str:
+    return f"{text.rstrip('.')} (default {value})."
+
+
 def add_run_args(parser: argparse.ArgumentParser) -> None:
-    """The experiment options, documented from :class:`RunConfig`."""
+    """The experiment options, documented from :class:`RunConfig`, in groups."""
     h, d = _field_help(), RunConfig()
-    parser.add_argument("--experiment", choices=EXPERIMENT_CHOICES, default=d.experiment,
-                        help=h["experiment"])
-    parser.add_argument("--method", choices=METHOD_CHOICES, default=d.method, help=h["method"])
-    parser.add_argument("--alignment", choices=ALIGNMENTS, default=d.alignment,
-                        help=h["alignment"])
-    parser.add_argument("--proxies", nargs="+", default=None, help=h["proxies"])
-    for name in ("seed", "iterations", "skill_iterations", "samples", "T", "dtw_rounds",
-                 "embedding_epochs"):
-        flag = "--" + name.replace("_", "-")
-        parser.add_argument(flag, dest=name, type=int, default=getattr(d, name),
-                            help=f"{h[name]} (default {getattr(d, name)})")
-    add_target_args(parser)
-    add_embedding_args(parser)
-    add_plugin_args(parser)
-    parser.add_argument("--out", type=Path, default=d.out, help=h["out"])
-    parser.add_argument("--cache", type=Path, default=d.cache, help=h["cache"])
+    what = parser.add_argument_group("what to run")
+    what.add_argument("--experiment", choices=EXPERIMENT_CHOICES, default=d.experiment,
+                      help=h["experiment"])
+    what.add_argument("--method", choices=METHOD_CHOICES, default=d.method, help=h["method"])
+    what.add_argument("--alignment", choices=ALIGNMENTS, default=d.alignment,
+                      help=h["alignment"])
+    what.add_argument("--proxies", nargs="+", default=None, metavar="TASK", help=h["proxies"])
+    for name in ("seed", "iterations"):
+        what.add_argument("--" + name, type=int, default=getattr(d, name), metavar="N",
+                          help=_with_default(h[name], getattr(d, name)))
+    add_size_args(parser.add_argument_group("sizes"))
+    add_target_args(parser.add_argument_group("the target: transfer weight and optimiser"))
+    add_embedding_args(parser.add_argument_group("the embedding"))
+    files = parser.add_argument_group("plugins and files")
+    add_plugin_args(files)
+    files.add_argument("--out", type=Path, default=d.out, metavar="DIR", help=h["out"])
+    files.add_argument("--cache", type=Path, default=d.cache, metavar="DIR", help=h["cache"])
+
+
+def add_size_args(parser: Options) -> None:
+    """The options of :data:`SIZE_OPTIONS`."""
+    h, d = _field_help(), RunConfig()
+    for name in SIZE_OPTIONS:
+        parser.add_argument("--" + name.replace("_", "-"), dest=name, type=int,
+                            default=getattr(d, name), metavar="N",
+                            help=_with_default(h[name], getattr(d, name)))
 
 
 def parse_run_args(parser: argparse.ArgumentParser,
@@ -322,38 +342,41 @@ def parse_run_args(parser: argparse.ArgumentParser,
     return parser.parse_args(argv)
 
 
-def add_target_args(parser: argparse.ArgumentParser) -> None:
+def add_target_args(parser: Options) -> None:
     """``--alpha``, ``--late-alpha``, ``--decay-from`` (the transfer weight's schedule),
     ``--transfer-scale`` and ``--keep-solved-from``: the target's options shared by every
     command."""
     h, d = _field_help(), RunConfig()
-    parser.add_argument("--alpha", type=float, default=None, help=h["alpha"])
+    parser.add_argument("--alpha", type=float, default=None, metavar="A", help=h["alpha"])
     parser.add_argument("--late-alpha", dest="late_alpha", type=float, default=None,
-                        help=h["late_alpha"])
+                        metavar="A", help=h["late_alpha"])
     parser.add_argument("--decay-from", dest="decay_from", type=int, default=None,
-                        help=h["decay_from"])
+                        metavar="I", help=h["decay_from"])
     parser.add_argument("--transfer-scale", dest="transfer_scale", choices=TRANSFER_SCALES,
                         default=d.transfer_scale, help=h["transfer_scale"])
     parser.add_argument("--keep-solved-from", dest="keep_solved_from", type=int, default=None,
-                        help=h["keep_solved_from"])
+                        metavar="K", help=h["keep_solved_from"])
 
 
-def add_embedding_args(parser: argparse.ArgumentParser) -> None:
+def add_embedding_args(parser: Options) -> None:
     """``--dtw-band``, ``--dtw-min-gain``, ``--embedding-members``, ``--velocity-weight``,
     ``--cca-dim``: the embedding options shared by every command."""
     h, d = _field_help(), RunConfig()
     parser.add_argument("--dtw-band", dest="dtw_band", type=_band, default=d.dtw_band,
-                        help=f"{h['dtw_band']} (default {d.dtw_band})")
+                        metavar="STEPS|none",
+                        help=_with_default(h["dtw_band"], str(d.dtw_band).lower()))
     parser.add_argument("--dtw-min-gain", dest="dtw_min_gain", type=float,
-                        default=d.dtw_min_gain, help=f"{h['dtw_min_gain']} (default "
-                                                     f"{d.dtw_min_gain:g})")
-    for name, kind in (("embedding_members", int), ("velocity_weight", float)):
+                        default=d.dtw_min_gain, metavar="G",
+                        help=_with_default(h["dtw_min_gain"], f"{d.dtw_min_gain:g}"))
+    for name, kind, metavar in (("embedding_members", int, "K"),
+                                ("velocity_weight", float, "W")):
         default = ", ".join(f"{experiment} {getattr(spec, name):g}"
                             for experiment, spec in EXPERIMENTS.items())
         parser.add_argument("--" + name.replace("_", "-"), dest=name, type=kind, default=None,
-                            help=h[name].replace("the experiment's)",
-                                                 f"the experiment's: {default})"))
-    parser.add_argument("--cca-dim", dest="cca_dim", type=int, default=None, help=h["cca_dim"])
+                            metavar=metavar, help=h[name].replace(
+                                "the experiment's)", f"the experiment's: {default})"))
+    parser.add_argument("--cca-dim", dest="cca_dim", type=int, default=None, metavar="K",
+                        help=h["cca_dim"])
 
 
 def _band(text: str) -> int | None:
@@ -376,7 +399,7 @@ def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
 
 
 __all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "EXPERIMENTS", "EXPERIMENT_CHOICES",
-           "METHODS", "METHOD_CHOICES", "TRANSFER_SCALES", "LiveChoices", "method_choices",
-           "AlphaSchedule", "ExperimentSpec", "RunConfig", "add_embedding_args", "add_plugin_args",
-           "add_run_args", "add_target_args", "parse_run_args", "register_experiment",
-           "run_config_from_args"]
+           "METHODS", "METHOD_CHOICES", "SIZE_OPTIONS", "TRANSFER_SCALES", "LiveChoices",
+           "method_choices", "AlphaSchedule", "ExperimentSpec", "Options", "RunConfig",
+           "add_embedding_args", "add_plugin_args", "add_run_args", "add_size_args",
+           "add_target_args", "parse_run_args", "register_experiment", "run_config_from_args"]

@@ -20,41 +20,44 @@ from common.experiment import (
     EXPERIMENT_CHOICES,
     METHOD_CHOICES,
     METHODS,
+    SIZE_OPTIONS,
     RunConfig,
     _field_help,
     add_embedding_args,
     add_plugin_args,
+    add_size_args,
     add_target_args,
     parse_run_args,
 )
 
-SIZE_OPTIONS = ("skill_iterations", "samples", "T", "dtw_rounds", "embedding_epochs")
-
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="python -m common.evaluation",
-                                description=__doc__.splitlines()[0])
+                                description="Run (or resume) one experiment's sweep of "
+                                            "methods × alignments × seeds, then its report.")
     h, d = _field_help(), RunConfig()
-    p.add_argument("--experiment", choices=EXPERIMENT_CHOICES, required=True)
-    p.add_argument("--methods", nargs="+", choices=METHOD_CHOICES, default=list(METHODS),
-                   help="default: every built-in method; a plugin's may be named too")
-    p.add_argument("--alignments", nargs="+", choices=ALIGNMENTS, default=list(ALIGNMENTS))
-    p.add_argument("--ablation", action="store_true",
-                   help="also train ifs on each single proxy task (button)")
-    p.add_argument("--seeds", nargs="+", type=int, default=list(DEFAULT_SEEDS))
-    p.add_argument("--iterations", type=int, default=None,
-                   help=f"target iterations (default {DEFAULT_ITERATIONS})")
-    for name in SIZE_OPTIONS:
-        p.add_argument("--" + name.replace("_", "-"), dest=name, type=int,
-                       default=getattr(d, name), help=f"{h[name]} (default {getattr(d, name)})")
-    add_target_args(p)
-    add_embedding_args(p)
-    add_plugin_args(p)
-    p.add_argument("--out", type=Path, default=None,
-                   help="report folder (default docs/results/<experiment>)")
-    p.add_argument("--cache", type=Path, default=d.cache, help=h["cache"])
-    p.add_argument("--report-only", action="store_true",
-                   help="run nothing: report the finished runs of this same sweep")
+    what = p.add_argument_group("what to run")
+    what.add_argument("--experiment", choices=EXPERIMENT_CHOICES, required=True)
+    what.add_argument("--methods", nargs="+", choices=METHOD_CHOICES, default=list(METHODS),
+                      help="default: every built-in method; a plugin's may be named too")
+    what.add_argument("--alignments", nargs="+", choices=ALIGNMENTS, default=list(ALIGNMENTS))
+    what.add_argument("--ablation", action="store_true",
+                      help="also train ifs on each single proxy task (button)")
+    what.add_argument("--seeds", nargs="+", type=int, default=list(DEFAULT_SEEDS), metavar="N",
+                      help=f"default {' '.join(map(str, DEFAULT_SEEDS))}")
+    what.add_argument("--iterations", type=int, default=None, metavar="N",
+                      help="target iterations (default " + ", ".join(
+                          f"{e} {n}" for e, n in DEFAULT_ITERATIONS.items()) + ")")
+    add_size_args(p.add_argument_group("sizes"))
+    add_target_args(p.add_argument_group("the target: transfer weight and optimiser"))
+    add_embedding_args(p.add_argument_group("the embedding"))
+    files = p.add_argument_group("plugins, files and reporting")
+    add_plugin_args(files)
+    files.add_argument("--out", type=Path, default=None, metavar="DIR",
+                       help="report folder (default docs/results/<experiment>)")
+    files.add_argument("--cache", type=Path, default=d.cache, metavar="DIR", help=h["cache"])
+    files.add_argument("--report-only", action="store_true",
+                       help="run nothing: report the finished runs of this same sweep")
     return parse_run_args(p, argv)
 
 
