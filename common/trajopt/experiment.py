@@ -115,10 +115,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--conditions", default="test", choices=("test", "train", "all"))
     p.add_argument("--T", type=int, default=100, help="steps per episode")
     p.add_argument("--out", required=True, help="output folder")
-    for name in ("num_samples", "kl_step", "init_var", "pd_gains", "noise_smooth_sigma"):
-        kind = int if name == "num_samples" else float
+    for name in ("num_samples", "kl_step", "init_var", "pd_gains", "noise_smooth_sigma",
+                 "keep_solved_from"):
+        kind = int if name in ("num_samples", "keep_solved_from") else float
         p.add_argument("--" + name.replace("_", "-"), dest=name, type=kind, default=None,
                        help=f"override ILQGConfig.{name}")
+    p.add_argument("--reject-worse", dest="reject_worse", action="store_true", default=None,
+                   help="set ILQGConfig.reject_worse (discard an update that made the fitted "
+                        "cost worse)")
     add_plugin_args(p)
     ns = p.parse_args(argv)
     load_plugins(ns.plugins)

@@ -28,3 +28,14 @@ def test_experiment_cli_writes_results(tmp_path):
     assert payload["conditions"] == [4, 5, 6, 7] and len(payload["per_seed"]["0"]["logs"]) == 2
     assert (tmp_path / "curve.png").stat().st_size > 0
     assert (tmp_path / "policies_seed0.npz").exists()
+    assert not payload["config"]["reject_worse"] and payload["config"]["keep_solved_from"] is None
+
+
+def test_experiment_cli_sets_the_optimiser_options():
+    from common.trajopt.experiment import parse_args
+
+    ns = parse_args(["--robot", "arm3", "--task", "reach", "--out", "x", "--reject-worse",
+                     "--keep-solved-from", "8"])
+    assert (ns.reject_worse, ns.keep_solved_from) == (True, 8)
+    plain = parse_args(["--robot", "arm3", "--task", "reach", "--out", "x"])
+    assert plain.reject_worse is None and plain.keep_solved_from is None   # config_for's own
