@@ -19,6 +19,8 @@ import ast
 import functools
 import hashlib
 import json
+import shutil
+import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
@@ -238,7 +240,28 @@ def heldout_rollouts(skill: Skill, n: int, seed_offset: int = 1000
 
 
 def _save(entry: Path, skill: Skill) -> None:
-    entry.mkdir(parents=True, exist_ok=True)
+    """Write the entry into a new folder beside it, then rename that into place, so that no
+    process reads half an entry and two that learned the same skill at once (the source and
+    target services, parallel sweeps) leave one whole entry: the first to finish keeps its
+    own, the other's (the same skill: it is seeded) is dropped. A partial entry left by an
+    older version is replaced."""
+    entry.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{entry.name}.", dir=entry.parent))
+    try:
+        tmp.chmod(0o755)
+        _write_entry(tmp, skill)
+        if entry.is_dir() and not (entry / "policies.npz").is_file():
+            shutil.rmtree(entry, ignore_errors=True)
+        try:
+            tmp.rename(entry)
+        except OSError:
+            if not (entry / "policies.npz").is_file():
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _write_entry(entry: Path, skill: Skill) -> None:
     arrays = {}
     for m in skill.spec.conditions:
         arrays.update({f"X{m}": skill.X[m], f"U{m}": skill.U[m], f"ok{m}": skill.success[m]})

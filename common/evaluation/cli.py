@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from common.evaluation.execute import run_sweep
+from common.evaluation.parallel import WORKER_FLAG, run_parallel, seed_groups
 from common.evaluation.plan import DEFAULT_ITERATIONS, DEFAULT_SEEDS, SweepConfig, plan_runs
 from common.evaluation.report import write_report
 from common.experiment import (
@@ -58,6 +59,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     files.add_argument("--cache", type=Path, default=d.cache, metavar="DIR", help=h["cache"])
     files.add_argument("--report-only", action="store_true",
                        help="run nothing: report the finished runs of this same sweep")
+    files.add_argument("--jobs", type=int, default=1, metavar="N",
+                       help="worker processes the seeds are split over (every run of a seed "
+                            "in one; the figures are the same for any N; default 1)")
+    files.add_argument(WORKER_FLAG, dest="worker_of", default=None, help=argparse.SUPPRESS)
     return parse_run_args(p, argv)
 
 
@@ -83,15 +88,23 @@ def main(argv: list[str] | None = None) -> int:
     ns = parse_args(args)
     try:
         sweep = sweep_from_args(ns)
+        groups = seed_groups(sweep.seeds, ns.jobs)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     # the command that makes the runs: a --report-only rerun names the sweep it reports on
-    command = shlex.join(["python", "-m", "common.evaluation",
-                          *(a for a in args if a != "--report-only")])
+    command = ns.worker_of or shlex.join(["python", "-m", "common.evaluation",
+                                          *(a for a in args if a != "--report-only")])
+    say = lambda m: print(m, flush=True)  # noqa: E731
     runs = plan_runs(sweep)
-    outcomes = run_sweep(runs, command, say=lambda m: print(m, flush=True),
-                         execute=not ns.report_only)
+    workers_failed = 0
+    if len(groups) > 1 and not ns.report_only:
+        outcomes, workers_failed = run_parallel(runs, args, groups, command, say)
+    else:
+        outcomes = run_sweep(runs, command, say=say, execute=not ns.report_only)
+    failed = int(workers_failed > 0 or any(o.status == "failed" for o in outcomes))
+    if ns.worker_of is not None:   # the parent writes the report
+        return failed
     path = write_report(sweep, runs, outcomes, command)
     print(f"wrote {path}", flush=True)
-    return int(any(o.status == "failed" for o in outcomes))
+    return failed

@@ -104,14 +104,16 @@ def run_one(run: PlannedRun, command: str, say: Say) -> Outcome:
 
 def run_sweep(runs: tuple[PlannedRun, ...], command: str, say: Say = print,
               execute: bool = True) -> list[Outcome]:
-    """Every planned run, reusing finished ones; with ``execute=False`` only collect them."""
+    """Every planned run, reusing finished ones; with ``execute=False`` only collect them
+    (``missing``, or ``failed`` where the run's folder holds its error)."""
     outcomes = []
     for k, run in enumerate(runs, 1):
         results = finished_results(run.cfg)
         if results is not None:
             outcomes.append(Outcome(run, "reused", results))
-        elif not execute:
-            outcomes.append(Outcome(run, "missing"))
+        elif not execute:   # a run that failed when it was made (its error.txt) is failed
+            failed = (Path(run.cfg.out) / ERROR_FILE).is_file()
+            outcomes.append(Outcome(run, "failed" if failed else "missing"))
         else:
             say(f"run {k}/{len(runs)}: {run.name} seed {run.seed} -> {run.cfg.out}")
             outcomes.append(run_one(run, command, say))
