@@ -94,7 +94,8 @@ def _source(name: str) -> Path:
     if name.endswith(".py"):
         path = Path(name).resolve()
         if not path.is_file():
-            raise ImportError(f"plugin {name!r}: no such file")
+            where = "" if Path(name).is_absolute() else f" (relative to {Path.cwd()})"
+            raise ImportError(f"plugin {name!r}: no such file{where}")
         return path
     spec = importlib.util.find_spec(name)
     if spec is None or spec.origin is None:

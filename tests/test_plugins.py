@@ -26,8 +26,10 @@ def test_the_plugins_are_read_off_a_command_line_wherever_they_are():
 
 
 def test_a_missing_plugin_is_an_error_naming_it(tmp_path):
-    with pytest.raises(ImportError, match="nowhere.py"):
+    with pytest.raises(ImportError, match="nowhere.py'. no such file$"):
         load_plugins([str(tmp_path / "nowhere.py")])
+    with pytest.raises(ImportError, match=r"no such file \(relative to /"):   # says from where
+        load_plugins(["plugins_here/nowhere.py"])
     with pytest.raises(ImportError, match="no_such_module_here"):
         load_plugins(["no_such_module_here"])
 
