@@ -83,6 +83,10 @@ def sweep_from_args(ns: argparse.Namespace) -> SweepConfig:
                        tuple(ns.seeds), out, base)
 
 
+def _say(message: str) -> None:
+    print(message, flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     ns = parse_args(args)
@@ -95,13 +99,12 @@ def main(argv: list[str] | None = None) -> int:
     # the command that makes the runs: a --report-only rerun names the sweep it reports on
     command = ns.worker_of or shlex.join(["python", "-m", "common.evaluation",
                                           *(a for a in args if a != "--report-only")])
-    say = lambda m: print(m, flush=True)  # noqa: E731
     runs = plan_runs(sweep)
     workers_failed = 0
     if len(groups) > 1 and not ns.report_only:
-        outcomes, workers_failed = run_parallel(runs, args, groups, command, say)
+        outcomes, workers_failed = run_parallel(runs, args, groups, command, _say)
     else:
-        outcomes = run_sweep(runs, command, say=say, execute=not ns.report_only)
+        outcomes = run_sweep(runs, command, say=_say, execute=not ns.report_only)
     failed = int(workers_failed > 0 or any(o.status == "failed" for o in outcomes))
     if ns.worker_of is not None:   # the parent writes the report
         return failed
