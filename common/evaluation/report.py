@@ -272,6 +272,7 @@ def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
              f"- embedding members: {sweep.base.members}",
              f"- velocity weight of the embedding's input: {sweep.base.velocities:g}",
              f"- canonical directions of cca and kcca-*: {sweep.base.cca_dim or 'all'}",
+             *_kept_solved_line(sweep.base.keep_solved_from, done),
              f"- intervals: 95% percentile bootstrap over seeds ({BOOTSTRAP_DRAWS} draws, "
              f"generator seed {BOOTSTRAP_SEED}); iterations to a level are read off the mean "
              "curve; AUC is the mean success over the iterations (1 = success throughout); wall "
@@ -293,6 +294,16 @@ def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
         lines += ["## Not in this report", "",
                   *(f"- {o.run.name} seed {o.run.seed}: {o.status}" for o in bad), ""]
     return "\n".join(lines)
+
+
+def _kept_solved_line(first: int | None, done: dict[str, list[RunResults]]) -> list[str]:
+    """With ``keep_solved_from``: how often the targets went back to a solved policy."""
+    if first is None:
+        return []
+    counts = [len(r.extra.get("kept_solved", [])) for runs in done.values() for r in runs]
+    return [f"- solved conditions kept from iteration {first} (`--keep-solved-from`): "
+            f"{sum(counts)} reversions in {sum(c > 0 for c in counts)} of {len(counts)} runs "
+            "(each run's `extra.kept_solved`)"]
 
 
 def write_report(sweep: SweepConfig, runs: Sequence[PlannedRun], outcomes: Sequence[Outcome],

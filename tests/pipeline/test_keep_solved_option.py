@@ -61,3 +61,29 @@ def _a_log(cfg: RunConfig, env):
 
     opt = ILQG(env, env.test_conditions, cfg.ilqg(env))
     return opt.iterate({m: env.cost("shaped", m) for m in env.test_conditions})
+
+
+def test_a_sweeps_report_counts_the_reversions(tmp_path):
+    from common.evaluation.cli import main
+
+    args = ["--experiment", "pull", "--methods", "none", "--seeds", "0", "--iterations", "2",
+            "--T", "20", "--samples", "2", "--keep-solved-from", "1", "--out", str(tmp_path),
+            "--cache", str(tmp_path / "cache")]
+    assert main(args) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "solved conditions kept from iteration 1 (`--keep-solved-from`): 0 reversions in " \
+           "0 of 1 runs" in report
+
+
+def test_the_reversion_count_adds_up_over_runs():
+    from common.evaluation.report import _kept_solved_line
+    from common.results import RunResults
+
+    def run(kept):
+        return RunResults("pull", "ifs", "time", 0, [0.0], 20, 1.0, extra={"kept_solved": kept})
+
+    done = {"ifs-time": [run([[9, 7], [12, 7]]), run([])], "none": [run([[3, 1]])]}
+    assert _kept_solved_line(8, done) == [
+        "- solved conditions kept from iteration 8 (`--keep-solved-from`): 3 reversions in 2 "
+        "of 3 runs (each run's `extra.kept_solved`)"]
+    assert _kept_solved_line(None, done) == []
