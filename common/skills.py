@@ -242,9 +242,9 @@ def heldout_rollouts(skill: Skill, n: int, seed_offset: int = 1000
 def _save(entry: Path, skill: Skill) -> None:
     """Write the entry into a new folder beside it, then rename that into place, so that no
     process reads half an entry and two that learned the same skill at once (two target
-    services of one robot, the workers of a parallel sweep) leave one whole entry: the first to finish keeps its
-    own, the other's (the same skill: it is seeded) is dropped. A partial entry left by an
-    older version is replaced."""
+    services of one robot, the workers of a parallel sweep) leave one whole entry: the first
+    to finish keeps its own, the other's (the same skill: it is seeded) is dropped. A partial
+    entry left by an older version is replaced."""
     entry.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{entry.name}.", dir=entry.parent))
     try:

@@ -52,3 +52,18 @@ def test_a_run_that_failed_is_collected_as_failed(tmp_path):
     (folder / ERROR_FILE).write_text("Traceback ...")
     statuses = [o.status for o in run_sweep(runs, "cmd", say=lambda _m: None, execute=False)]
     assert statuses == ["failed", *["missing"] * (len(runs) - 1)]
+
+
+def test_a_worker_that_fails_fails_the_sweep_and_its_runs_are_missing(tmp_path, capfd):
+    plugin = tmp_path / "fails_in_workers.py"
+    plugin.write_text("import sys\n"
+                      "if '--worker-of' in sys.argv:\n"
+                      "    raise RuntimeError('this worker cannot start')\n")
+    args = [*TINY, "--out", str(tmp_path / "out"), "--cache", str(tmp_path / "c"),
+            "--plugins", str(plugin), "--jobs", "2"]
+    assert main(args) == 1
+    out = capfd.readouterr()
+    assert "worker 1 exited 1" in out.out and "worker 2 exited 1" in out.out
+    assert "this worker cannot start" in out.err
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert "0 ran, 0 reused, 0 failed, 4 missing" in report
