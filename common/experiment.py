@@ -12,20 +12,17 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
+from common.embedding import CANONICAL_METHODS, canonical_method_names, method_names
 from common.embedding import METHODS as EMBEDDING_METHODS
-from common.embedding import canonical_method_names, method_names
 from common.embedding.normalize import check_velocity_weight
 from common.embedding.pairing import check_min_gain
 from common.envs import PAIRS, ROBOTS, Env, make_env
 from common.plugins import add_plugin_args, check_new_name, load_plugins, plugins_in_argv
-from common.trajopt.algorithm import ILQGConfig
+from common.trajopt.algorithm import ILQGConfig, check_keep_solved_from
 from common.trajopt.experiment import config_for
 
 METHODS = (*EMBEDDING_METHODS, "shaped")
 """The built-in methods of a run; `method_choices` adds those plugins register."""
-CANONICAL_METHODS = ("cca", "kcca-linear", "kcca-quad", "kcca-rbf")
-"""The built-in methods whose embedding is canonical directions, and so read
-``RunConfig.cca_dim`` (with those registered ``reads_cca_dim``: ``canonical_method_names``)."""
 ALIGNMENTS = ("time", "dtw")
 TRANSFER_SCALES = ("unit", "raw")
 
@@ -219,8 +216,7 @@ class RunConfig:
             raise ValueError(f"embedding_members must be >= 1, got {self.embedding_members}")
         if self.cca_dim is not None and self.cca_dim < 1:
             raise ValueError(f"cca_dim must be >= 1, got {self.cca_dim}")
-        if self.keep_solved_from is not None and self.keep_solved_from < 1:
-            raise ValueError(f"keep_solved_from must be >= 1, got {self.keep_solved_from}")
+        check_keep_solved_from(self.keep_solved_from)
         check_min_gain(self.dtw_min_gain)
         if self.velocity_weight is not None:
             check_velocity_weight(self.velocity_weight)

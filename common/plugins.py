@@ -26,7 +26,7 @@ PLUGINS_HELP = ("Python modules (names, or paths of .py files) imported before a
                 "(docs/extending.md)")
 
 
-def add_plugin_args(parser: argparse.ArgumentParser) -> None:
+def add_plugin_args(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
     """``--plugins``, as every command takes it (read first by :func:`plugins_in_argv`)."""
     parser.add_argument("--plugins", nargs="+", default=(), metavar="MODULE_OR_FILE",
                         help=PLUGINS_HELP)

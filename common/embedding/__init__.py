@@ -27,6 +27,7 @@ from common.embedding.embedding import (
     embedding_from_params,
 )
 from common.embedding.factory import (
+    CANONICAL_METHODS,
     METHODS,
     EmbeddingConfig,
     canonical_method_names,
@@ -56,7 +57,8 @@ from common.embedding.transfer import (
 from common.embedding.uma import UMAConfig
 
 __all__ = [
-    "ALL_TASKS", "METHODS", "AlignmentReport", "CCAConfig", "DirectConfig", "Embedding",
+    "ALL_TASKS", "CANONICAL_METHODS", "METHODS", "AlignmentReport", "CCAConfig", "DirectConfig",
+    "Embedding",
     "canonical_method_names", "method_names", "register_method",
     "EmbeddingConfig", "EpochLog", "FeatureSpread", "FitResult", "IFSConfig", "KCCAConfig",
     "MappedEmbedding", "Normalizer", "Pairing", "ProbeResult", "ProxyData", "RandomConfig",

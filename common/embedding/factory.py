@@ -27,6 +27,9 @@ from common.plugins import check_new_name
 METHODS = ("ifs", "random", "cca", "kcca-linear", "kcca-quad", "kcca-rbf", "uma", "direct",
            "none")
 """The built-in methods (the paper's and its baselines); `method_names` adds registered ones."""
+CANONICAL_METHODS = ("cca", "kcca-linear", "kcca-quad", "kcca-rbf")
+"""The built-in methods whose embedding is canonical directions, and so read the number to
+keep (`CCAConfig.feature_dim`); `canonical_method_names` adds those registered so."""
 MEMBER_SEED_STRIDE = 1000
 """Member k of an ensemble is fitted with seed ``seed + MEMBER_SEED_STRIDE · k``."""
 
@@ -154,7 +157,7 @@ _FITS: dict[str, Fit] = {
     "none": lambda data, pairing, _cfg, _seed, norms: fit_none(data, pairing, norms),
 }
 assert tuple(_FITS) == METHODS
-_READS_CCA_DIM: list[str] = ["cca", "kcca-linear", "kcca-quad", "kcca-rbf"]
+_READS_CCA_DIM: list[str] = list(CANONICAL_METHODS)
 
 
 def _fit_one(method: str, data: ProxyData, pairing: Pairing, cfg: EmbeddingConfig, seed: int,

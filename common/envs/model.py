@@ -24,10 +24,21 @@ from common.envs.tasks import Placement, TaskSpec
 ANCHOR = "task_anchor"
 
 
+def tool_file(task: TaskSpec) -> str | None:
+    """The XML file of the tool ``task`` attaches to the hand, if it has one."""
+    return None if task.tool is None else f"{task.tool}_tool.xml"
+
+
+def included_files(robot: RobotSpec, task: TaskSpec) -> tuple[str, ...]:
+    """The XML files included into the model of ``robot`` doing ``task`` (the tool is
+    attached apart: :func:`tool_file`)."""
+    return ("scene.xml", *robot.fragments, task.fragment)
+
+
 def model_files(robot: RobotSpec, task: TaskSpec) -> tuple[str, ...]:
     """The XML files ``robot`` doing ``task`` is made of (asset names or absolute paths)."""
-    tool = () if task.tool is None else (f"{task.tool}_tool.xml",)
-    return ("scene.xml", *robot.fragments, task.fragment, *tool)
+    tool = tool_file(task)
+    return (*included_files(robot, task), *(() if tool is None else (tool,)))
 
 
 def model_digest(robot: RobotSpec, task: TaskSpec) -> str:
@@ -45,12 +56,13 @@ def model_digest(robot: RobotSpec, task: TaskSpec) -> str:
 
 def build_spec(robot: RobotSpec, task: TaskSpec, timestep: float) -> mujoco.MjSpec:
     """The uncompiled model of ``robot`` doing ``task`` with the given physics timestep."""
-    files = ("scene.xml", *robot.fragments, task.fragment)
-    includes = "".join(f'<include file="{assets.path(f)}"/>' for f in files)
+    includes = "".join(f'<include file="{assets.path(f)}"/>'
+                       for f in included_files(robot, task))
     wrapper = f'<mujoco model="{robot.name}_{task.name}">{includes}</mujoco>'
     spec = mujoco.MjSpec.from_string(wrapper)
-    if task.tool is not None:
-        tool = mujoco.MjSpec.from_file(str(assets.path(f"{task.tool}_tool.xml")))
+    tool_xml = tool_file(task)
+    if tool_xml is not None:
+        tool = mujoco.MjSpec.from_file(str(assets.path(tool_xml)))
         spec.attach(tool, prefix=f"{task.tool}_", site=spec.site("ee"))
     spec.option.timestep = timestep
     return spec

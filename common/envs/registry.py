@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 import assets
+from common.envs.model import tool_file
 from common.envs.robots import ROBOTS, RobotSpec
 from common.envs.tasks import PAIRS, TASKS, TEST_CONDITIONS, TRAIN_CONDITIONS, TaskSpec
 from common.plugins import check_new_name
@@ -49,8 +50,8 @@ def register_task(spec: TaskSpec, robots: Iterable[str]) -> None:
                          f"{TRAIN_CONDITIONS} train, {TEST_CONDITIONS} held out), got "
                          f"{len(spec.placements)}")
     assets.path(spec.fragment)
-    if spec.tool is not None:
-        assets.path(f"{spec.tool}_tool.xml")
+    if (tool := tool_file(spec)) is not None:
+        assets.path(tool)
     TASKS[spec.name] = spec
     for robot in robots:
         allow_pair(robot, spec.name)

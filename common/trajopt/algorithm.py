@@ -39,6 +39,12 @@ from common.trajopt.sampling import Env, NonFiniteSampleError, check_finite, sam
 _LOG = logging.getLogger(__name__)
 
 
+def check_keep_solved_from(first: int | None) -> None:
+    """Refuse a ``keep_solved_from`` that is not a 1-based iteration or None (ValueError)."""
+    if first is not None and first < 1:
+        raise ValueError(f"keep_solved_from must be >= 1 (1-based) or None, got {first}")
+
+
 @dataclass(frozen=True)
 class ILQGConfig:
     """Hyper-parameters of :class:`ILQG` (defaults after GPS's MuJoCo examples).
@@ -110,9 +116,7 @@ class ILQGConfig:
     def __post_init__(self) -> None:
         if self.num_samples < 2:
             raise ValueError("num_samples must be >= 2 (a dynamics fit needs two samples)")
-        if self.keep_solved_from is not None and self.keep_solved_from < 1:
-            raise ValueError(f"keep_solved_from must be >= 1 (1-based) or None, got "
-                             f"{self.keep_solved_from}")
+        check_keep_solved_from(self.keep_solved_from)
         if self.init not in ("pd", "lqr"):
             raise ValueError(f"init must be 'pd' or 'lqr', got {self.init!r}")
 
