@@ -62,11 +62,10 @@ def finished(runs: Sequence[PlannedRun], outcomes: Sequence[Outcome]
     return {n: done[n] for n in curve_names(tuple(runs)) if n in done}
 
 
-def per_seed_table(experiment: str, done: dict[str, list[RunResults]]) -> str:
-    """Each curve's success at the bar iteration and its AUC, seed by seed (``—``: no run):
-    the spread that the means and intervals of the main table summarise."""
-    bar = bar_iteration(experiment, max((len(r.success_rate) for rs in done.values() for r in rs),
-                                        default=1))
+def per_seed_table(bar: int, done: dict[str, list[RunResults]]) -> str:
+    """Each curve's success at iteration ``bar`` (1-based; a shorter run's last) and its AUC,
+    seed by seed (``—``: no run): the spread that the means and intervals of the main table
+    summarise."""
     seeds = sorted({r.seed for rs in done.values() for r in rs})
     lines = ["| curve | " + " | ".join(f"seed {s}" for s in seeds) + " |",
              "|---|" + "---|" * len(seeds)]
@@ -284,7 +283,7 @@ def report_markdown(sweep: SweepConfig, command: str, sums: dict[str, Summary],
              + ("where the issue's bar reads it" if sweep.experiment in BAR_ITERATION
                 else "the last") + "; the last iteration if a run is shorter) · AUC, of each "
              "seed's run:", "",
-             per_seed_table(sweep.experiment, done),
+             per_seed_table(bar, done),
              "## Figures", "", *(f"![{p.stem}]({p.name})" for p in figures), ""]
     if strips is not None:
         lines += ["## Episodes before and after transfer", "", f"![strips]({strips.name})", ""]

@@ -118,14 +118,14 @@ def test_report_has_its_files_and_columns(report):
 
 
 def test_per_seed_table_reads_each_seed_at_the_bar_iteration():
-    from common.evaluation.report import per_seed_table
+    from common.evaluation.report import bar_iteration, per_seed_table
 
     def run(seed, curve):
         return RunResults("pull", "ifs", "time", seed, curve, 20, 1.0, "cmd")
 
     long = [0.0] * 14 + [0.75] + [1.0] * 5    # 20 iterations, 0.75 at the 15th (pull's bar)
     done = {"ifs-time": [run(3, long), run(1, [0.2, 0.4])], "none": [run(1, [0.0, 0.0])]}
-    lines = per_seed_table("pull", done).splitlines()
+    lines = per_seed_table(bar_iteration("pull", 20), done).splitlines()
     assert lines[0] == "| curve | seed 1 | seed 3 |"
     # seed 1's runs are shorter than the bar: their last iteration is read
     assert lines[2] == f"| ifs-time | 0.40 · 0.30 | 0.75 · {np.mean(long):.2f} |"
