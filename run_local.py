@@ -33,6 +33,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return parse_run_args(parser, argv)
 
 
+def _say(msg: str) -> None:
+    print(msg, flush=True)
+
+
 def run_demos(out: Path) -> int:
     """A scripted episode of every robot × task, saved as PNG strips under ``out``."""
     from common.envs import PAIRS
@@ -54,6 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     if ns.demo:
         return run_demos(Path(ns.out) / "demo")
+    from common.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
     from common.experiment import run_config_from_args
     from common.inproc import run_inproc
 
@@ -62,8 +67,10 @@ def main(argv: list[str] | None = None) -> int:
     if not ns.inproc:
         from services.launcher import run_distributed
 
-        return run_distributed(cfg, command, say=lambda msg: print(msg, flush=True))
-    run_inproc(cfg, say=lambda msg: print(msg, flush=True), command=command)
+        return run_distributed(cfg, command, say=_say)
+    run_inproc(cfg, say=_say, command=command, on_iteration=final_outputs_hook(cfg, say=_say))
+    _say("wrote " + " and ".join(str(cfg.out / f) for f in (POLICIES_FILE, GIF_FILE)
+                                 if (cfg.out / f).is_file()))
     return 0
 
 

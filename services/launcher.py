@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import IO
 
 from common import wire
+from common.animation import GIF_FILE
 from common.experiment import RunConfig
 from common.threads import ONE_THREAD
 from common.transport import AliveEvent, Bus, ZenohSettings
@@ -280,5 +281,7 @@ def run_distributed(cfg: RunConfig, command: str, say: Say = print) -> int:
     finally:
         sup.stop()
     if code == EXIT_DONE:
-        say(f"done: {cfg.out / 'results.json'} and {cfg.out / 'curve.png'}")
+        shown = [cfg.out / f for f in ("results.json", "curve.png", GIF_FILE)
+                 if (cfg.out / f).is_file()]
+        say(f"done: {', '.join(map(str, shown[:-1]))} and {shown[-1]}")
     return code

@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from common.animation import POLICIES_FILE, final_outputs_hook
 from common.evaluation import environment
 from common.evaluation.plan import PlannedRun
 from common.experiment import RunConfig
@@ -23,13 +24,10 @@ from common.inproc import run_inproc
 from common.plugins import plugins_digest
 from common.results import RunResults, load_results
 from common.skills import RUN_CODE, code_fingerprint
-from common.trajopt.algorithm import ILQG, IterationLog
-from common.trajopt.io import save_policies
 from common.versions import RESULT_PACKAGES, package_versions
 
 Say = Callable[[str], None]
-CONFIG_FILE, RESULTS_FILE, POLICIES_FILE, ERROR_FILE = (
-    "config.json", "results.json", "policies.npz", "error.txt")
+CONFIG_FILE, RESULTS_FILE, ERROR_FILE = "config.json", "results.json", "error.txt"
 
 
 @dataclass(frozen=True)
@@ -75,14 +73,6 @@ def finished_results(cfg: RunConfig) -> RunResults | None:
     return results
 
 
-def _policy_saver(cfg: RunConfig) -> Callable[[ILQG, IterationLog], None]:
-    """An ``on_iteration`` hook that writes the policies left after the last iteration."""
-    def save(opt: ILQG, _log: IterationLog) -> None:
-        if opt.iteration == cfg.iterations:
-            save_policies(Path(cfg.out) / POLICIES_FILE, opt.policies)
-    return save
-
-
 def run_one(run: PlannedRun, command: str, say: Say) -> Outcome:
     """Run one planned run from scratch in its folder (clearing a stale or partial one)."""
     folder = Path(run.cfg.out)
@@ -91,7 +81,7 @@ def run_one(run: PlannedRun, command: str, say: Say) -> Outcome:
         (folder / name).unlink(missing_ok=True)
     try:
         results = run_inproc(run.cfg, say=lambda msg: say(f"[{run.name} seed {run.seed}] {msg}"),
-                             command=command, on_iteration=_policy_saver(run.cfg))
+                             command=command, on_iteration=final_outputs_hook(run.cfg, gif=False))
     except Exception:  # a failed run must not stop the sweep; the report lists it
         (folder / ERROR_FILE).write_text(traceback.format_exc())
         say(f"[{run.name} seed {run.seed}] FAILED, see {folder / ERROR_FILE}")

@@ -16,8 +16,9 @@ from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
 
+from common.animation import POLICIES_FILE
 from common.evaluation import environment
-from common.evaluation.execute import POLICIES_FILE, Outcome
+from common.evaluation.execute import Outcome
 from common.evaluation.plan import NO_EMBEDDING, PlannedRun, SweepConfig, curve_names
 from common.evaluation.stats import (
     AT_ITERATIONS,

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from common.animation import episode_frames
 from common.envs.env import Env
 from common.envs.render import strip
 from common.experiment import RunConfig
@@ -36,15 +37,8 @@ def episode_strip(env: Env, condition: int, policy: LinearGaussianPolicy, seed: 
                   frames: int = 8, size: int = 96) -> tuple[np.ndarray, bool]:
     """Frames of the policy's mean-action episode side by side, and whether it succeeded."""
     keep = set(np.linspace(0, env.T - 1, frames).astype(int).tolist())
-    shots: list[np.ndarray] = []
-
-    def act(t: int, x: np.ndarray) -> np.ndarray:
-        if t in keep:
-            shots.append(env.render(size, size))
-        return policy.act(t, x)
-
-    traj = env.rollout(condition, act, seed=seed)
-    return strip(shots), bool(env.success(traj))
+    shots, ok = episode_frames(env, condition, policy, seed, keep, size)
+    return strip(shots), ok
 
 
 def strip_rows(cfg: RunConfig, finals: dict[str, Path]) -> list[StripRow]:

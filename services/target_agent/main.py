@@ -8,7 +8,8 @@ the source's test demos (ifs/<run>/test/<source>/<task>) and the weights of its 
 ifs/<run>/latest/weights/<source>/<robot> at start, then ifs/<run>/weights/<source>/<robot>;
 only newer versions are applied). Once it holds its first weights and every test demo it runs
 the iLQG iterations, publishing Progress on ifs/<run>/progress/<robot> after each, then writes
-results.json and curve.png into --out, sends Results on ifs/<run>/results/<robot> and exits.
+results.json, curve.png, policies.npz and episodes.gif (common.animation) into --out, sends
+Results on ifs/<run>/results/<robot> and exits.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from common import wire
+from common.animation import save_final_outputs
 from common.envs.env import Env
 from common.experiment import RunConfig, parse_run_args, run_config_from_args
 from common.pipeline import proxy_skills, run_results
@@ -159,9 +161,10 @@ class Target:
             self.changed.clear()
         return True
 
-    def iterate(self) -> list[IterationLog]:
+    def iterate(self) -> tuple[ILQG, list[IterationLog]]:
         """The target's iterations on the test task, Progress published after each; a
-        checkpoint after each lets a restarted target of the same run go on where it was."""
+        checkpoint after each lets a restarted target of the same run go on where it was.
+        Returns the optimiser (its final policies) and every iteration's log."""
         env = self.cfg.make_env(self.service.robot, self.cfg.spec.test_task)
         checkpoint = TargetCheckpoint(self.cfg.out, self.service.bus.keys.run_id)
         opt, logs = checkpoint.load(env, self.cfg.ilqg(env))
@@ -173,7 +176,7 @@ class Target:
                 logs.append(opt.iterate(self.core.costs(env, i)))
             checkpoint.save(opt, logs)
             self.publish_progress(logs[-1], env)
-        return logs
+        return opt, logs
 
     def publish_progress(self, lg: IterationLog, env: Env) -> None:
         """One Progress message (best effort: for monitors) and one line on stdout."""
@@ -185,12 +188,17 @@ class Target:
               f"{lg.success_rate:.2f}, cost {lg.cost:.3g}, weights v{self.core.used_version}",
               flush=True)
 
-    def finish(self, logs: list[IterationLog], started: float, command: str) -> None:
-        """Write results.json and curve.png, send Results (re-sent a while until acked)."""
+    def finish(self, opt: ILQG, logs: list[IterationLog], started: float, command: str
+               ) -> None:
+        """Write results.json and curve.png, then the final policies and episodes.gif
+        (:mod:`common.animation`); send Results (re-sent a while until acked)."""
         env = self.cfg.make_env(self.service.robot, self.cfg.spec.test_task)
         results = run_results(self.cfg, env, logs, time.time() - started, command,
                               "distributed")
         path = save_results(results, self.cfg.out)
+        for written in save_final_outputs(self.cfg, opt.policies, say=log.warning,
+                                          robot=self.service.robot):
+            print(f"{ROLE} wrote {written}", flush=True)
         TargetCheckpoint(self.cfg.out, self.service.bus.keys.run_id).remove()
         msg = wire.Results(self.service.header(), results.experiment, results.method,
                            results.alignment, results.seed, tuple(results.success_rate),
@@ -219,7 +227,7 @@ def main(argv: list[str] | None = None) -> int:
             target.stream_proxies()
         if not target.wait_ready():
             return 0
-        target.finish(target.iterate(), started, command)
+        target.finish(*target.iterate(), started, command)
         return 0
 
     return run_service(ROLE, robot, ns, body)

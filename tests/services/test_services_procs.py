@@ -15,8 +15,10 @@ import numpy as np
 import pytest
 
 from common import wire
+from common.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
 from common.inproc import run_inproc
 from common.results import load_results
+from common.trajopt.io import load_policies
 from common.transport import Bus, ZenohSettings
 from services.embedding_learner.core import LearnerCore
 from services.launcher import run_config_argv
@@ -67,10 +69,15 @@ def test_run_local_completes_like_inproc(run_cfg) -> None:
         assert "[progress] arm4/button ifs iteration 2/2" in child.transcript()
     got = load_results(run_cfg.out / "results.json")
     assert got.extra["mode"] == "distributed" and (run_cfg.out / "curve.png").is_file()
-    ref = run_inproc(replace(run_cfg, out=run_cfg.out.parent / "inproc"), say=lambda _m: None,
-                     command="")
+    assert (run_cfg.out / GIF_FILE).stat().st_size > 0
+    ref_cfg = replace(run_cfg, out=run_cfg.out.parent / "inproc")
+    ref = run_inproc(ref_cfg, say=lambda _m: None, command="",
+                     on_iteration=final_outputs_hook(ref_cfg, gif=False))
     assert got.success_rate == ref.success_rate
     assert got.extra["cost"] == ref.extra["cost"]  # same seed, same weights: the same run
+    mine, theirs = (load_policies(c.out / POLICIES_FILE) for c in (run_cfg, ref_cfg))
+    assert sorted(mine) == sorted(theirs)
+    assert all(np.array_equal(mine[m].K, theirs[m].K) for m in mine)
 
 
 def test_sigint_to_run_local_leaves_no_child(run_cfg) -> None:
