@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 import traceback
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from common.animation import POLICIES_FILE, final_outputs_hook
@@ -21,7 +21,7 @@ from common.evaluation import environment
 from common.evaluation.plan import PlannedRun
 from common.experiment import RunConfig
 from common.inproc import run_inproc
-from common.plugins import plugins_digest
+from common.plugins import load_plugins, plugins_digest
 from common.results import RunResults, load_results
 from common.skills import RUN_CODE, code_fingerprint
 from common.versions import RESULT_PACKAGES, package_versions
@@ -58,6 +58,18 @@ def config_record(cfg: RunConfig) -> dict:
     record["code"] = code_fingerprint(RUN_CODE)
     record["versions"] = package_versions(RESULT_PACKAGES)
     return record
+
+
+def config_from_record(record: dict, out: Path, cache: Path = RunConfig.cache) -> RunConfig:
+    """The run :func:`config_record` describes, writing into ``out`` (the inverse: its record
+    is ``record`` again under the same code and versions). Plugins it names are loaded."""
+    names = {f.name for f in fields(RunConfig)}
+    kwargs = {k: v for k, v in record.items() if k in names}
+    for name in ("proxies", "plugins"):
+        if name in kwargs:
+            kwargs[name] = tuple(kwargs[name])
+    load_plugins(kwargs.get("plugins", ()))
+    return RunConfig(**kwargs, out=Path(out), cache=Path(cache))
 
 
 def finished_results(cfg: RunConfig) -> RunResults | None:

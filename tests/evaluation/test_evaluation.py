@@ -6,6 +6,7 @@ import csv
 import json
 import shutil
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -178,3 +179,31 @@ def test_a_changed_configuration_is_not_reused(report, monkeypatch):
     monkeypatch.setattr(execute, "package_versions",
                         lambda packages: {**real(packages), "mujoco": "9.9.9"})
     assert finished_results(run.cfg) is None, "a run made under another MuJoCo was reused"
+
+
+def test_a_run_record_gives_back_its_configuration(report):
+    out, args = report
+    from common.evaluation.cli import parse_args, sweep_from_args
+    from common.evaluation.execute import config_from_record, config_record
+
+    for run in plan_runs(sweep_from_args(parse_args(args))):
+        record = json.loads((Path(run.cfg.out) / "config.json").read_text())["config"]
+        cfg = config_from_record(record, out=Path(run.cfg.out), cache=run.cfg.cache)
+        # defaults come back resolved (proxies, members, ...): the same run, the same record
+        assert config_record(cfg) == record
+        assert (cfg.out, cfg.cache, cfg.seed) == (Path(run.cfg.out), run.cfg.cache, run.cfg.seed)
+
+
+def test_episodes_command_renders_a_sweep_runs_gif(report, tmp_path, capsys):
+    from common.animation import GIF_FILE
+    from common.evaluation.episodes import main as episodes
+
+    out, _ = report
+    run = tmp_path / "ifs-time-seed0"
+    shutil.copytree(out / "runs" / "ifs-time" / "seed0", run)
+    assert episodes([str(run)]) == 0
+    assert capsys.readouterr().out == f"wrote {run / GIF_FILE}\n"
+    assert (run / GIF_FILE).stat().st_size > 0
+    (run / "policies.npz").unlink()               # a committed folder: no policies, no GIF
+    assert episodes([str(run)]) == 1
+    assert "holds no policies.npz" in capsys.readouterr().err
