@@ -2,10 +2,13 @@
 
 ``run_local.py`` (in-process and distributed) writes, beside ``results.json`` and ``curve.png``,
 the target's final policies (``policies.npz``, :mod:`common.trajopt.io`, no pickle) and
-``episodes.gif``: one tile per test condition, the initial policy's episode on the top row and
-the final policy's below, each a noise-free (mean-action) episode from the run's seed, its
-border green where the episode succeeds. Nothing here changes a run: the episodes are rendered
-after the last iteration, on the target's own simulator copy.
+``episodes.gif``: one column per test condition; on top one of the source robot's
+demonstrations whose mean feature path the transfer cost tracks (its first successful one,
+shown when the run used them and the skill cache holds the source's test skill), then the
+target's initial policy and its final one, each a noise-free (mean-action) episode from the
+run's seed; a tile is framed green where its episode succeeds. Nothing here changes a run: the
+episodes are rendered after the last iteration, on the target's own simulator copy, and a skill
+is only ever read from the cache.
 """
 
 from __future__ import annotations
@@ -17,6 +20,8 @@ import numpy as np
 
 from common.envs.env import Env
 from common.experiment import RunConfig
+from common.pipeline import skill_spec
+from common.skills import learn_skill
 from common.trajopt.algorithm import ILQG, IterationLog, initial_policy
 from common.trajopt.io import save_policies
 from common.trajopt.policy import LinearGaussianPolicy
@@ -56,24 +61,57 @@ def _framed(frames: list[np.ndarray], success: bool) -> list[np.ndarray]:
     return out
 
 
-def condition_grid(env: Env, rows: Sequence[Mapping[int, LinearGaussianPolicy]], seed: int,
-                   size: int = TILE, stride: int = STRIDE
-                   ) -> tuple[list[np.ndarray], list[list[bool]]]:
-    """The animation's frames: one row per policy set, one column per test condition; and
-    each tile's success (``[row][column]``)."""
-    steps = range(0, env.T, stride)
-    tiles, success = [], []
-    for policies in rows:
-        row, ok = [], []
-        for m in env.test_conditions:
-            frames, won = episode_frames(env, m, policies[m], seed, set(steps), size)
-            row.append(_framed(frames, won))
-            ok.append(won)
-        tiles.append(row)
-        success.append(ok)
-    frames = [np.concatenate([np.concatenate([tile[i] for tile in row], axis=1) for row in tiles],
-                             axis=0) for i in range(len(steps))]
-    return frames, success
+Tile = tuple[list[np.ndarray], bool]
+"""One condition's frames (framed) and whether its episode succeeded."""
+
+
+def policy_tiles(env: Env, policies: Mapping[int, LinearGaussianPolicy], seed: int,
+                 steps: Sequence[int], size: int = TILE) -> list[Tile]:
+    """One tile per test condition: the policy's mean-action episode from ``seed``."""
+    tiles = []
+    for m in env.test_conditions:
+        frames, won = episode_frames(env, m, policies[m], seed, set(steps), size)
+        tiles.append((_framed(frames, won), won))
+    return tiles
+
+
+def replay_tiles(env: Env, demos: Mapping[int, tuple[np.ndarray, bool]], steps: Sequence[int],
+                 size: int = TILE) -> list[Tile]:
+    """One tile per test condition: a recorded episode's states ``X [T, dX]`` shown again
+    (the condition's task placed as ``reset`` places it), framed by its recorded outcome."""
+    tiles = []
+    for m in env.test_conditions:
+        X, won = demos[m]
+        env.reset(m)
+        frames = []
+        for t in steps:
+            env.set_state(X[t])
+            frames.append(env.render(size, size))
+        tiles.append((_framed(frames, won), won))
+    return tiles
+
+
+def grid_frames(rows: Sequence[Sequence[Tile]]) -> list[np.ndarray]:
+    """The animation's frames: the rows of tiles one under another, tiles side by side."""
+    n = len(rows[0][0][0])
+    return [np.concatenate([np.concatenate([tile[i] for tile, _ in row], axis=1)
+                            for row in rows], axis=0) for i in range(n)]
+
+
+def cached_source_demos(cfg: RunConfig) -> dict[int, tuple[np.ndarray, bool]] | None:
+    """Per test condition the source's first successful test demo (else its first) and its
+    outcome, if the run's skill cache holds the source's test skill (never learned here)."""
+    spec = cfg.spec
+    env = cfg.make_env(spec.source_robot, spec.test_task)
+    skill_of = skill_spec(cfg, spec.source_robot, spec.test_task, env.test_conditions)
+    if not (Path(cfg.cache) / skill_of.entry_name() / POLICIES_FILE).is_file():
+        return None
+    skill = learn_skill(skill_of, cfg.cache)          # a complete entry: loaded, not learned
+    demos = {}
+    for m in env.test_conditions:
+        i = int(np.argmax(skill.success[m])) if skill.success[m].any() else 0
+        demos[m] = (skill.X[m][i], bool(skill.success[m][i]))
+    return demos
 
 
 def save_gif(frames: Sequence[np.ndarray], path: Path, caption: str,
@@ -95,21 +133,29 @@ def save_gif(frames: Sequence[np.ndarray], path: Path, caption: str,
 
 
 def save_episodes_gif(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolicy],
-                      path: Path, robot: str | None = None) -> Path:
-    """``episodes.gif`` of a run: its initial against its final ``policies`` on every test
-    condition of its target ``robot`` (default: the experiment's), captioned with the run and
-    the share of episodes that succeed."""
+                      path: Path, robot: str | None = None, stride: int = STRIDE) -> Path:
+    """``episodes.gif`` of a run: the source's demonstration on every test condition (where
+    the run used one and the skill cache holds it), then the target ``robot``'s (default: the
+    experiment's) initial and final ``policies``, captioned with the run and the share of
+    episodes that succeed."""
     spec = cfg.spec
     robot = spec.target_robot if robot is None else robot
     env = cfg.make_env(robot, spec.test_task)
+    steps = range(0, env.T, stride)
     first = {m: initial_policy(env, m, cfg.ilqg(env)) for m in env.test_conditions}
-    frames, ok = condition_grid(env, [first, policies], cfg.seed)
-    curve = cfg.method if cfg.method in ("none", "shaped") else f"{cfg.method}-{cfg.alignment}"
-    caption = (f"{cfg.experiment}: {robot} on {spec.test_task}, {curve}, seed "
-               f"{cfg.seed}; one column per test condition, green: success\n"
-               f"top: initial policy ({sum(ok[0])}/{len(ok[0])}), bottom: after "
-               f"{cfg.iterations} iterations ({sum(ok[1])}/{len(ok[1])})")
-    return save_gif(frames, path, caption)
+    rows = {"initial policy": policy_tiles(env, first, cfg.seed, steps),
+            f"after {cfg.iterations} iterations": policy_tiles(env, policies, cfg.seed, steps)}
+    transfer = cfg.method not in ("none", "shaped")
+    demos = cached_source_demos(cfg) if transfer else None
+    if demos is not None:
+        source = cfg.make_env(spec.source_robot, spec.test_task)
+        rows = {f"{spec.source_robot}'s demonstration": replay_tiles(source, demos, steps),
+                **rows}
+    curve = f"{cfg.method}-{cfg.alignment}" if transfer else cfg.method
+    counts = [f"{label} ({sum(ok for _, ok in row)}/{len(row)})" for label, row in rows.items()]
+    caption = (f"{cfg.experiment}: {robot} on {spec.test_task}, {curve}, seed {cfg.seed}; "
+               "one column per test condition, green: success\nrows: " + ", ".join(counts))
+    return save_gif(grid_frames(list(rows.values())), path, caption)
 
 
 def save_final_outputs(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolicy],

@@ -13,7 +13,9 @@ from common.animation import (
     GIF_FILE,
     POLICIES_FILE,
     TILE,
-    condition_grid,
+    grid_frames,
+    policy_tiles,
+    replay_tiles,
     save_final_outputs,
 )
 from common.experiment import RunConfig
@@ -29,7 +31,7 @@ def _policies(cfg: RunConfig):
 
 
 def test_final_outputs_are_the_policies_and_a_gif_of_every_condition(tmp_path):
-    cfg = RunConfig(out=tmp_path, **SMALL)
+    cfg = RunConfig(out=tmp_path, cache=tmp_path / "no-skills", **SMALL)
     env, policies = _policies(cfg)
     written = save_final_outputs(cfg, policies, say=pytest.fail)
     assert written == [tmp_path / POLICIES_FILE, tmp_path / GIF_FILE]
@@ -41,24 +43,40 @@ def test_final_outputs_are_the_policies_and_a_gif_of_every_condition(tmp_path):
     with Image.open(tmp_path / GIF_FILE) as gif:
         width, height = gif.size
         assert width == len(env.test_conditions) * side
-        assert height > 2 * side                                 # two rows under the caption
+        assert 2 * side < height < 3 * side    # no source skill cached: two rows, the caption
         assert 2 <= gif.n_frames <= cfg.T // animation.STRIDE    # still frames are merged
 
 
 def test_the_grid_shows_each_policys_own_episode(tmp_path):
     cfg = RunConfig(out=tmp_path, **SMALL)
     env, policies = _policies(cfg)
-    frames, success = condition_grid(env, [policies], cfg.seed, size=32, stride=5)
-    assert len(frames) == len(range(0, cfg.T, 5))
-    assert frames[0].shape == (32 + 2 * BORDER, len(env.test_conditions) * (32 + 2 * BORDER), 3)
-    for col, m in enumerate(env.test_conditions):
+    steps = range(0, cfg.T, 5)
+    frames = grid_frames([policy_tiles(env, policies, cfg.seed, steps, size=32)])
+    assert len(frames) == len(steps)
+    side = 32 + 2 * BORDER
+    assert frames[0].shape == (side, len(env.test_conditions) * side, 3)
+    for col, (m, tile) in enumerate(zip(env.test_conditions,
+                                        policy_tiles(env, policies, cfg.seed, steps, 32),
+                                        strict=True)):
         traj = env.rollout(m, lambda t, x, m=m: policies[m].act(t, x), seed=cfg.seed)
-        assert success[0][col] == bool(env.success(traj))
+        assert tile[1] == bool(env.success(traj))
         # the tile's first frame is the condition's initial state, rendered alone
         env.reset(m, seed=cfg.seed)
-        x0 = (slice(BORDER, BORDER + 32), slice(col * (32 + 2 * BORDER) + BORDER,
-                                                col * (32 + 2 * BORDER) + BORDER + 32))
-        assert np.array_equal(frames[0][x0], env.render(32, 32))
+        inner = (slice(BORDER, BORDER + 32), slice(col * side + BORDER, col * side + BORDER + 32))
+        assert np.array_equal(frames[0][inner], env.render(32, 32))
+
+
+def test_a_replayed_episode_looks_as_it_did_live(tmp_path):
+    cfg = RunConfig(experiment="button", T=20, out=tmp_path)
+    env, policies = _policies(cfg)
+    steps = range(0, cfg.T, 4)
+    live = policy_tiles(env, policies, cfg.seed, steps, size=32)
+    demos = {m: (env.rollout(m, lambda t, x, m=m: policies[m].act(t, x), seed=cfg.seed).X, ok)
+             for m, (_, ok) in zip(env.test_conditions, live, strict=True)}
+    again = replay_tiles(env, demos, steps, size=32)
+    for (frames, ok), (replayed, ok_again) in zip(live, again, strict=True):
+        assert ok == ok_again
+        assert all(np.array_equal(a, b) for a, b in zip(frames, replayed, strict=True))
 
 
 def test_a_tile_is_framed_green_only_where_its_episode_succeeds():
@@ -90,6 +108,7 @@ def test_run_local_inproc_writes_them_after_its_last_iteration(tmp_path, capsys)
     assert run_local.main(argv) == 0
     out = capsys.readouterr().out
     assert f"wrote {tmp_path / 'out' / POLICIES_FILE} and {tmp_path / 'out' / GIF_FILE}" in out
-    assert (tmp_path / "out" / GIF_FILE).stat().st_size > 0
+    with Image.open(tmp_path / "out" / GIF_FILE) as gif:   # the source's demos on top
+        assert gif.size[1] > 3 * (TILE + 2 * BORDER)
     env, _ = _policies(RunConfig(**SMALL))
     assert sorted(load_policies(tmp_path / "out" / POLICIES_FILE)) == sorted(env.test_conditions)
