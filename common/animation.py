@@ -145,13 +145,12 @@ def save_episodes_gif(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolic
     first = {m: initial_policy(env, m, cfg.ilqg(env)) for m in env.test_conditions}
     rows = {"initial policy": policy_tiles(env, first, cfg.seed, steps),
             f"after {cfg.iterations} iterations": policy_tiles(env, policies, cfg.seed, steps)}
-    transfer = cfg.method not in ("none", "shaped")
-    demos = cached_source_demos(cfg) if transfer else None
+    demos = cached_source_demos(cfg) if cfg.uses_embedding else None
     if demos is not None:
         source = cfg.make_env(spec.source_robot, spec.test_task)
         rows = {f"{spec.source_robot}'s demonstration": replay_tiles(source, demos, steps),
                 **rows}
-    curve = f"{cfg.method}-{cfg.alignment}" if transfer else cfg.method
+    curve = f"{cfg.method}-{cfg.alignment}" if cfg.uses_embedding else cfg.method
     counts = [f"{label} ({sum(ok for _, ok in row)}/{len(row)})" for label, row in rows.items()]
     caption = (f"{cfg.experiment}: {robot} on {spec.test_task}, {curve}, seed {cfg.seed}; "
                "one column per test condition, green: success\nrows: " + ", ".join(counts))

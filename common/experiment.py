@@ -24,6 +24,9 @@ from common.trajopt.experiment import config_for
 METHODS = (*EMBEDDING_METHODS, "shaped")
 """The built-in methods of a run; `method_choices` adds those plugins register."""
 ALIGNMENTS = ("time", "dtw")
+NO_EMBEDDING = ("none", "shaped")
+"""The methods whose target uses no embedding and no source demonstration (the sparse cost
+alone; the shaped cost)."""
 TRANSFER_SCALES = ("unit", "raw")
 
 
@@ -230,6 +233,12 @@ class RunConfig:
         return tuple(self.proxies) if self.proxies else self.spec.proxies
 
     @property
+    def uses_embedding(self) -> bool:
+        """Whether the target's cost has a transfer term, so the run learns an embedding and
+        the source's test skill (every method but those of ``NO_EMBEDDING``)."""
+        return self.method not in NO_EMBEDDING
+
+    @property
     def members(self) -> int:
         """How many fits make the embedding (the option, else the experiment's)."""
         return self.embedding_members or self.spec.embedding_members
@@ -395,7 +404,7 @@ def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
 
 
 __all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "EXPERIMENTS", "EXPERIMENT_CHOICES",
-           "METHODS", "METHOD_CHOICES", "SIZE_OPTIONS", "TRANSFER_SCALES", "LiveChoices",
-           "method_choices", "AlphaSchedule", "ExperimentSpec", "Options", "RunConfig",
-           "add_embedding_args", "add_plugin_args", "add_run_args", "add_size_args",
+           "METHODS", "METHOD_CHOICES", "NO_EMBEDDING", "SIZE_OPTIONS", "TRANSFER_SCALES",
+           "LiveChoices", "method_choices", "AlphaSchedule", "ExperimentSpec", "Options",
+           "RunConfig", "add_embedding_args", "add_plugin_args", "add_run_args", "add_size_args",
            "add_target_args", "parse_run_args", "register_experiment", "run_config_from_args"]

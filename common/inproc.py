@@ -37,7 +37,7 @@ def run_inproc(cfg: RunConfig, say: Callable[[str], None] = print,
     t0 = time.perf_counter()
     spec = cfg.spec
     emb, fbars, quality, pairing = None, None, None, None
-    if cfg.method not in ("none", "shaped"):
+    if cfg.uses_embedding:
         source = proxy_skills(cfg, spec.source_robot, say)
         target = proxy_skills(cfg, spec.target_robot, say)
         source_test = source_test_skill(cfg, say)

@@ -172,7 +172,7 @@ def target_costs(cfg: RunConfig, env: Env, emb: Embedding | None,
 def has_transfer(cfg: RunConfig, emb: Embedding | None,
                  fbars: Mapping[int, np.ndarray] | None) -> bool:
     """Whether the target's cost has a transfer term (not for none, shaped, or no embedding)."""
-    return cfg.method not in ("none", "shaped") and emb is not None and fbars is not None
+    return cfg.uses_embedding and emb is not None and fbars is not None
 
 
 def feature_spread(fbars: Mapping[int, np.ndarray]) -> float:

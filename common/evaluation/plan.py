@@ -10,9 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from common.experiment import ALIGNMENTS, EXPERIMENTS, METHODS, RunConfig
+from common.experiment import ALIGNMENTS, EXPERIMENTS, METHODS, NO_EMBEDDING, RunConfig
 
-NO_EMBEDDING = ("none", "shaped")
 DEFAULT_SEEDS = (0, 1, 2, 3, 4)
 DEFAULT_ITERATIONS = {"button": 15, "pull": 20}
 

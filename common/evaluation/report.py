@@ -19,7 +19,7 @@ from pathlib import Path
 from common.animation import POLICIES_FILE
 from common.evaluation import environment
 from common.evaluation.execute import Outcome
-from common.evaluation.plan import NO_EMBEDDING, PlannedRun, SweepConfig, curve_names
+from common.evaluation.plan import PlannedRun, SweepConfig, curve_names
 from common.evaluation.stats import (
     AT_ITERATIONS,
     BOOTSTRAP_DRAWS,
@@ -32,7 +32,7 @@ from common.evaluation.stats import (
     summarize,
 )
 from common.evaluation.strips import STRIP_METHODS, save_strips, strip_rows
-from common.experiment import AlphaSchedule
+from common.experiment import NO_EMBEDDING, AlphaSchedule
 from common.results import RunResults, plot_curves
 
 PAPER = {   # the paper's §5 statements each report compares against

@@ -30,11 +30,6 @@ from services.messages import check_demo, embedding_from_message, layout
 log = logging.getLogger(__name__)
 
 
-def needs_transfer(cfg: RunConfig) -> bool:
-    """Whether the run's method uses f and g at all (``none`` and ``shaped`` do not)."""
-    return cfg.method not in ("none", "shaped")
-
-
 class TestDemos:
     """The source's test demos, de-duplicated by id, complete when all of them are in."""
 
@@ -147,7 +142,7 @@ class TargetCore:
 
     def ready(self) -> bool:
         """Whether iteration 1 can start as in-process: first weights and all demos held."""
-        if not needs_transfer(self.cfg):
+        if not self.cfg.uses_embedding:
             return True
         return self.weights.version >= 0 and self.demos.complete()
 
@@ -166,7 +161,7 @@ class TargetCore:
         if self._target_costs is None:
             self._target_costs = TargetCosts(self.cfg, env)
         emb = None
-        if needs_transfer(self.cfg):
+        if self.cfg.uses_embedding:
             version, emb = self.weights.current()
             if version != self._used_version:
                 self._fbars = self.demos.feature_targets(emb)

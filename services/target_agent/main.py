@@ -34,7 +34,7 @@ from common.trajopt.algorithm import ILQG, ILQGConfig, IterationLog
 from common.trajopt.io import resume, save_checkpoint
 from services.messages import placeholder_header, proxy_messages
 from services.runtime import Service, Streamer, run_service, service_parser
-from services.target_agent.core import TargetCore, needs_transfer
+from services.target_agent.core import TargetCore
 
 ROLE = "target-agent"
 RESULTS_ACK_S = 3.0
@@ -220,10 +220,10 @@ def main(argv: list[str] | None = None) -> int:
 
     def body(service: Service) -> int:
         target = Target(service, cfg, TargetCore(cfg, robot))
-        if needs_transfer(cfg):
+        if cfg.uses_embedding:
             target.start_inputs()
         service.announce()
-        if needs_transfer(cfg):
+        if cfg.uses_embedding:
             target.stream_proxies()
         if not target.wait_ready():
             return 0
