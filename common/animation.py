@@ -162,8 +162,8 @@ def save_final_outputs(cfg: RunConfig, policies: Mapping[int, LinearGaussianPoli
                        robot: str | None = None) -> list[Path]:
     """Write the target's final ``policies`` into ``cfg.out`` and, with ``gif``, the run's
     ``episodes.gif`` (of ``robot``, default the experiment's target); returns the files
-    written. A GIF that cannot be rendered (no OpenGL
-    context for MuJoCo) is reported through ``say`` and skipped: it never costs a run."""
+    written. A GIF that cannot be rendered (no OpenGL context for MuJoCo) is reported through
+    ``say`` and skipped: it never costs a run."""
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     save_policies(out / POLICIES_FILE, dict(policies))

@@ -18,18 +18,20 @@ from pathlib import Path
 
 from common.animation import GIF_FILE, POLICIES_FILE, save_episodes_gif
 from common.evaluation.execute import CONFIG_FILE, config_from_record
+from common.experiment import RunConfig
 from common.threads import limit_threads
 from common.trajopt.io import load_policies
 
 
-def render_run(folder: Path) -> Path:
-    """Write ``folder/episodes.gif`` from the run's ``config.json`` and ``policies.npz``."""
+def render_run(folder: Path, cache: Path = RunConfig.cache) -> Path:
+    """Write ``folder/episodes.gif`` from the run's ``config.json`` and ``policies.npz`` (the
+    source's demonstrations from the skill cache ``cache``, if it holds them)."""
     folder = Path(folder)
     for name in (CONFIG_FILE, POLICIES_FILE):
         if not (folder / name).is_file():
             raise FileNotFoundError(f"{folder} holds no {name}: not a finished sweep run folder")
     record = json.loads((folder / CONFIG_FILE).read_text())["config"]
-    cfg = config_from_record(record, out=folder)
+    cfg = config_from_record(record, out=folder, cache=cache)
     return save_episodes_gif(cfg, load_policies(folder / POLICIES_FILE), folder / GIF_FILE)
 
 
@@ -37,15 +39,20 @@ def main(argv: list[str] | None = None) -> int:
     limit_threads()
     parser = argparse.ArgumentParser(
         prog="python -m common.evaluation.episodes",
-        description="Render episodes.gif (initial against final policy on every test "
-                    "condition) into finished sweep run folders.")
+        description="Render episodes.gif (the source's demonstration, the target's initial "
+                    "and final policy on every test condition) into finished sweep run "
+                    "folders.")
     parser.add_argument("folders", nargs="+", type=Path, metavar="RUN_DIR",
                         help="a run folder of a sweep: <out>/runs/<curve>/seed<k>")
+    parser.add_argument("--cache", type=Path, default=RunConfig.cache, metavar="DIR",
+                        help="the sweep's skill cache, for the source's demonstrations on the "
+                             "top row (default %(default)s; without them the GIF has the "
+                             "target's two rows)")
     ns = parser.parse_args(argv)
     failed = 0
     for folder in ns.folders:
         try:
-            print(f"wrote {render_run(folder)}", flush=True)
+            print(f"wrote {render_run(folder, ns.cache)}", flush=True)
         except (OSError, ValueError, KeyError, TypeError) as e:
             print(f"{folder}: {e}", file=sys.stderr, flush=True)
             failed += 1

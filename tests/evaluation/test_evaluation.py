@@ -195,15 +195,19 @@ def test_a_run_record_gives_back_its_configuration(report):
 
 
 def test_episodes_command_renders_a_sweep_runs_gif(report, tmp_path, capsys):
-    from common.animation import GIF_FILE
+    from PIL import Image
+
+    from common.animation import BORDER, GIF_FILE, TILE
     from common.evaluation.episodes import main as episodes
 
-    out, _ = report
+    out, args = report
     run = tmp_path / "ifs-time-seed0"
     shutil.copytree(out / "runs" / "ifs-time" / "seed0", run)
-    assert episodes([str(run)]) == 0
+    cache = args[args.index("--cache") + 1]
+    assert episodes([str(run), "--cache", cache]) == 0
     assert capsys.readouterr().out == f"wrote {run / GIF_FILE}\n"
-    assert (run / GIF_FILE).stat().st_size > 0
+    with Image.open(run / GIF_FILE) as gif:     # the sweep's cache: the source's row on top
+        assert gif.size[1] > 3 * (TILE + 2 * BORDER)
     (run / "policies.npz").unlink()               # a committed folder: no policies, no GIF
     assert episodes([str(run)]) == 1
     assert "holds no policies.npz" in capsys.readouterr().err
