@@ -281,7 +281,7 @@ def run_distributed(cfg: RunConfig, command: str, say: Say = print) -> int:
     finally:
         sup.stop()
     if code == EXIT_DONE:
-        shown = [cfg.out / f for f in ("results.json", "curve.png", GIF_FILE)
+        shown = [str(cfg.out / f) for f in ("results.json", "curve.png", GIF_FILE)
                  if (cfg.out / f).is_file()]
-        say(f"done: {', '.join(map(str, shown[:-1]))} and {shown[-1]}")
+        say("done: " + ", ".join(shown))
     return code
