@@ -13,6 +13,7 @@ is only ever read from the cache.
 
 from __future__ import annotations
 
+import zipfile
 from collections.abc import Callable, Collection, Mapping, Sequence
 from pathlib import Path
 
@@ -100,13 +101,17 @@ def grid_frames(rows: Sequence[Sequence[Tile]]) -> list[np.ndarray]:
 
 def cached_source_demos(cfg: RunConfig) -> dict[int, tuple[np.ndarray, bool]] | None:
     """Per test condition the source's first successful test demo (else its first) and its
-    outcome, if the run's skill cache holds the source's test skill (never learned here)."""
+    outcome, if the run's skill cache holds the source's test skill readably (it is never
+    learned here)."""
     spec = cfg.spec
     env = cfg.make_env(spec.source_robot, spec.test_task)
     skill_of = skill_spec(cfg, spec.source_robot, spec.test_task, env.test_conditions)
     if not (Path(cfg.cache) / skill_of.entry_name() / POLICIES_FILE).is_file():
         return None
-    skill = learn_skill(skill_of, cfg.cache)          # a complete entry: loaded, not learned
+    try:
+        skill = learn_skill(skill_of, cfg.cache)      # a complete entry: loaded, not learned
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile):   # unreadable: no source row
+        return None
     demos = {}
     for m in env.test_conditions:
         i = int(np.argmax(skill.success[m])) if skill.success[m].any() else 0

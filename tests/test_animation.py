@@ -112,3 +112,17 @@ def test_run_local_inproc_writes_them_after_its_last_iteration(tmp_path, capsys)
         assert gif.size[1] > 3 * (TILE + 2 * BORDER)
     env, _ = _policies(RunConfig(**SMALL))
     assert sorted(load_policies(tmp_path / "out" / POLICIES_FILE)) == sorted(env.test_conditions)
+
+
+def test_an_unreadable_source_skill_leaves_only_its_row_out(tmp_path):
+    from common.pipeline import skill_spec
+
+    cfg = RunConfig(out=tmp_path, cache=tmp_path / "cache", **SMALL)
+    source = cfg.make_env(cfg.spec.source_robot, cfg.spec.test_task)
+    entry = tmp_path / "cache" / skill_spec(cfg, cfg.spec.source_robot, cfg.spec.test_task,
+                                            source.test_conditions).entry_name()
+    entry.mkdir(parents=True)
+    (entry / POLICIES_FILE).write_bytes(b"PK\x03\x04 cut short")   # a truncated entry
+    (entry / "skill.json").write_text("{}")
+    assert animation.cached_source_demos(cfg) is None
+    assert save_final_outputs(cfg, _policies(cfg)[1], say=pytest.fail)[-1] == tmp_path / GIF_FILE
