@@ -33,7 +33,10 @@
   <worldbody>
     <light name="top" pos="0.3 0 2" dir="0 0 -1" directional="true"/>
     <camera name="top" pos="0.3 0 1.55" xyaxes="0 -1 0 1 0 0" fovy="45"/>
-    <geom name="floor" type="plane" pos="0 0 -0.04" size="1.2 1.2 0.01" contype="0"
+    <!-- a plane's third size is only the spacing of the grid it is drawn with: at 0.01 it was
+         240 x 240 quads, which tripled the time of every CPU-rendered frame
+         (benchmarks/render.py); it never collides (contype = conaffinity = 0) -->
+    <geom name="floor" type="plane" pos="0 0 -0.04" size="1.2 1.2 0.1" contype="0"
           conaffinity="0" rgba="0.15 0.18 0.2 1"/>
     <geom name="base" type="cylinder" pos="0 0 -0.01" size="0.04 0.02" contype="0"
           conaffinity="0" rgba="0.2 0.2 0.2 1"/>

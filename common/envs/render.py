@@ -1,7 +1,8 @@
 """Offscreen rendering (works on CPU-only machines with ``MUJOCO_GL=egl``) and image strips.
 
-The scene's ``<visual><quality shadowsize="0" offsamples="0"/>`` keeps CPU rendering at
-thousands of frames per second at 64 px (DESIGN §5). Rendering uses its own ``MjData`` copy of
+The scene's ``<visual><quality shadowsize="0" offsamples="0"/>`` and its floor's coarse grid
+keep CPU rendering at about 1000 frames per second at 64 px (``benchmarks/render.py``; DESIGN
+§5: about 15 with shadows). Rendering uses its own ``MjData`` copy of
 the state, so it never perturbs an episode. ``common.envs`` sets ``MUJOCO_GL=egl`` by default.
 """
 
