@@ -121,16 +121,22 @@ def cached_source_demos(cfg: RunConfig) -> dict[int, tuple[np.ndarray, bool]] | 
 
 def save_gif(frames: Sequence[np.ndarray], path: Path, caption: str,
              frame_ms: int = FRAME_MS) -> Path:
-    """The uint8 RGB ``frames`` as a looping GIF under a white band holding ``caption``."""
+    """The uint8 RGB ``frames`` as a looping GIF under a white band holding ``caption``, every
+    frame on one 128-colour palette taken from the first, middle and last frames (a palette per
+    frame took 15 times as long and made the file larger)."""
     from PIL import Image, ImageDraw
 
     band = 14 * (caption.count("\n") + 1) + 4
-    images = []
+    canvases = []
     for f in frames:
         image = Image.new("RGB", (f.shape[1], f.shape[0] + band), "white")
         image.paste(Image.fromarray(np.asarray(f, dtype=np.uint8)), (0, band))
         ImageDraw.Draw(image).multiline_text((4, 2), caption, fill="black", spacing=2)
-        images.append(image.quantize(colors=128, dither=Image.Dither.NONE))
+        canvases.append(image)
+    picks = sorted({0, len(canvases) // 2, len(canvases) - 1})
+    sample = np.concatenate([np.asarray(canvases[i]) for i in picks], axis=0)
+    palette = Image.fromarray(sample).quantize(colors=128, dither=Image.Dither.NONE)
+    images = [c.quantize(palette=palette, dither=Image.Dither.NONE) for c in canvases]
     path.parent.mkdir(parents=True, exist_ok=True)
     images[0].save(path, save_all=True, append_images=images[1:], duration=frame_ms, loop=0,
                    optimize=True)
