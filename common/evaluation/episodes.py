@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     for folder in ns.folders:
         try:
             print(f"wrote {render_run(folder, ns.cache)}", flush=True)
-        except (OSError, ValueError, KeyError, TypeError) as e:
+        except (OSError, ValueError, KeyError, TypeError, ImportError) as e:  # a bad folder
             print(f"{folder}: {e}", file=sys.stderr, flush=True)
             failed += 1
     return 1 if failed else 0

@@ -211,3 +211,19 @@ def test_episodes_command_renders_a_sweep_runs_gif(report, tmp_path, capsys):
     (run / "policies.npz").unlink()               # a committed folder: no policies, no GIF
     assert episodes([str(run)]) == 1
     assert "holds no policies.npz" in capsys.readouterr().err
+
+
+def test_episodes_command_names_a_missing_plugin_and_goes_on(report, tmp_path, capsys):
+    from common.evaluation.episodes import main as episodes
+
+    out, _ = report
+    bad = tmp_path / "bad"
+    shutil.copytree(out / "runs" / "ifs-time" / "seed0", bad)
+    record = json.loads((bad / "config.json").read_text())
+    record["config"]["plugins"] = ["no_such_plugin_file.py"]
+    (bad / "config.json").write_text(json.dumps(record))
+    good = tmp_path / "good"
+    shutil.copytree(out / "runs" / "ifs-time" / "seed0", good)
+    assert episodes([str(bad), str(good)]) == 1
+    captured = capsys.readouterr()
+    assert "no_such_plugin_file.py" in captured.err and f"wrote {good}" in captured.out
