@@ -106,8 +106,8 @@ def cached_source_demos(cfg: RunConfig) -> dict[int, tuple[np.ndarray, bool]] | 
     spec = cfg.spec
     env = cfg.make_env(spec.source_robot, spec.test_task)
     skill_of = skill_spec(cfg, spec.source_robot, spec.test_task, env.test_conditions)
-    if not (Path(cfg.cache) / skill_of.entry_name() / POLICIES_FILE).is_file():
-        return None
+    if not (Path(cfg.cache) / skill_of.entry_name() / "policies.npz").is_file():
+        return None   # common.skills writes an entry's policies.npz last: none, or partial
     try:
         skill = learn_skill(skill_of, cfg.cache)      # a complete entry: loaded, not learned
     except (OSError, ValueError, KeyError, zipfile.BadZipFile):   # unreadable: no source row
