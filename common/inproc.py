@@ -2,7 +2,8 @@
 
 The same steps the services run (see :mod:`common.pipeline`), called in order: proxy skills of
 both robots and the source's test skill (cached on disk), the embedding, then the target's
-iterations on the test task with the transfer cost. Writes ``results.json`` and ``curve.png``.
+iterations on the test task with the transfer cost. Writes ``results.json`` and ``curve.png``,
+and the learned f and g (``embedding.npz``, :mod:`common.embedding.store`).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import time
 from collections.abc import Callable
 
 from common.embedding import mean_step_offset
+from common.embedding.store import EMBEDDING_FILE, save_embedding
 from common.embedding_quality import embedding_quality
 from common.experiment import RunConfig
 from common.pipeline import (
@@ -44,6 +46,10 @@ def run_inproc(cfg: RunConfig, say: Callable[[str], None] = print,
         fit = learn_embedding(cfg, proxy_data(cfg, source, target), say)
         emb, pairing = fit.embedding, {"version": fit.pairing.version,
                                        "mean_step_offset": mean_step_offset(fit.pairing)}
+        try:
+            save_embedding(emb, cfg.out / EMBEDDING_FILE)
+        except NotImplementedError as e:  # a diagnostic's embedding that has no arrays
+            say(f"{EMBEDDING_FILE} not written: {e}")
         fbars = all_feature_targets(emb, source_test)
         quality = embedding_quality(emb, source, target).as_dict()
         say("embedding on held-out proxy episodes: " + ", ".join(

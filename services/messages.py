@@ -15,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from common import wire
-from common.embedding import Embedding, Pairing, TrajKey, embedding_from_params
+from common.embedding import Embedding, Pairing, TrajKey
+from common.embedding.store import F_PARTS, G_PARTS, embedding_from_flat, flat_params
 from common.envs import make_env
 from common.experiment import RunConfig
 from common.pipeline import agent_states, trajectory_keys
@@ -23,9 +24,6 @@ from common.skills import Skill
 
 PLACEHOLDER_SEQ = 0
 """Messages built here carry seq 0; `ReliableSender.send` stamps its own header."""
-
-_F_PARTS = ("norm_S", "map_S")
-_G_PARTS = ("norm_T", "map_T")
 
 
 def trajectory_id(robot: str, key: TrajKey) -> str:
@@ -59,22 +57,6 @@ def reference_messages(header: wire.Header, skill: Skill) -> list[wire.TestTraje
     return out
 
 
-def _flat(params: Mapping[str, Mapping[str, np.ndarray]], parts: tuple[str, ...]
-          ) -> dict[str, np.ndarray]:
-    return {f"{part}.{name}": np.asarray(value, dtype=np.float64)
-            for part in parts for name, value in params[part].items()}
-
-
-def _nested(flat: Mapping[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
-    out: dict[str, dict[str, np.ndarray]] = {}
-    for full, value in flat.items():
-        part, sep, name = full.partition(".")
-        if not sep:
-            raise ValueError(f"parameter {full!r} is not named <part>.<name>")
-        out.setdefault(part, {})[name] = np.array(value)  # a writable copy of the wire's view
-    return out
-
-
 def weights_message(header: wire.Header, source: str, target: str, emb: Embedding,
                     version: int) -> wire.EmbeddingWeights:
     """EmbeddingWeights of version ``version``, trained on pairing ``version``: f's part
@@ -82,20 +64,14 @@ def weights_message(header: wire.Header, source: str, target: str, emb: Embeddin
     ``<part>.<array>``."""
     params = emb.to_params()
     return wire.EmbeddingWeights(header, source, target, emb.method, version,
-                                 _flat(params, _F_PARTS), _flat(params, _G_PARTS),
+                                 flat_params(params, F_PARTS), flat_params(params, G_PARTS),
                                  dict(emb.meta), pairing_version=version)
 
 
 def embedding_from_message(msg: wire.EmbeddingWeights) -> Embedding:
     """The embedding a weights message describes; ValueError if it cannot be rebuilt."""
-    params = {**_nested(msg.f_params), **_nested(msg.g_params)}
-    missing = sorted(set(_F_PARTS + _G_PARTS) - set(params))
-    if missing:
-        raise ValueError(f"weights v{msg.version} lack the parts {missing}")
-    try:
-        return embedding_from_params(params, dict(msg.meta))
-    except (KeyError, TypeError, ValueError, IndexError, RuntimeError) as exc:
-        raise ValueError(f"weights v{msg.version} do not rebuild: {exc!r}") from exc
+    return embedding_from_flat({**msg.f_params, **msg.g_params}, msg.meta,
+                               f"weights v{msg.version}")
 
 
 def pairing_message(header: wire.Header, source: str, target: str, pairing: Pairing,

@@ -3,7 +3,8 @@
 A run folder holds what :func:`common.inproc.run_inproc` writes (``results.json``,
 ``curve.png``), the run's configuration (``config.json``, written only once the run has
 finished, so an interrupted run is never mistaken for a finished one), the target's final
-policies (``policies.npz``, for the report's image strips) and ``error.txt`` if it failed.
+policies (``policies.npz``, for the report's image strips), the learned f and g
+(``embedding.npz``) and ``error.txt`` if it failed.
 ``config.json`` also names the machine (CPU, cores, memory, OS) beside the configuration, not in
 it: a run is reused on any machine, but only the same kind of CPU repeats it bit for bit.
 """
@@ -17,6 +18,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from common.animation import POLICIES_FILE, final_outputs_hook
+from common.embedding.store import EMBEDDING_FILE
 from common.evaluation import environment
 from common.evaluation.plan import PlannedRun
 from common.experiment import RunConfig
@@ -89,7 +91,7 @@ def run_one(run: PlannedRun, command: str, say: Say) -> Outcome:
     """Run one planned run from scratch in its folder (clearing a stale or partial one)."""
     folder = Path(run.cfg.out)
     folder.mkdir(parents=True, exist_ok=True)
-    for name in (CONFIG_FILE, RESULTS_FILE, POLICIES_FILE, ERROR_FILE):
+    for name in (CONFIG_FILE, RESULTS_FILE, POLICIES_FILE, EMBEDDING_FILE, ERROR_FILE):
         (folder / name).unlink(missing_ok=True)
     try:
         results = run_inproc(run.cfg, say=lambda msg: say(f"[{run.name} seed {run.seed}] {msg}"),

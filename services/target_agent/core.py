@@ -131,6 +131,8 @@ class TargetCore:
         self.weights = WeightsSlot(source, robot, layout(source, task, cfg.T).agent_dim,
                                    layout(robot, task, cfg.T).agent_dim)
         self._used_version = -1
+        self.used_embedding: Embedding | None = None
+        """The embedding of the last costs (None: none yet, or a method without one)."""
         self._fbars: Mapping[int, np.ndarray] | None = None
         self._target_costs: TargetCosts | None = None
 
@@ -165,7 +167,7 @@ class TargetCore:
             version, emb = self.weights.current()
             if version != self._used_version:
                 self._fbars = self.demos.feature_targets(emb)
-                self._used_version = version
+                self._used_version, self.used_embedding = version, emb
                 log.info("iteration %d uses weights v%d", iteration + 1, version)
         return self._target_costs(emb, self._fbars, iteration)
 

@@ -8,8 +8,9 @@ the source's test demos (ifs/<run>/test/<source>/<task>) and the weights of its 
 ifs/<run>/latest/weights/<source>/<robot> at start, then ifs/<run>/weights/<source>/<robot>;
 only newer versions are applied). Once it holds its first weights and every test demo it runs
 the iLQG iterations, publishing Progress on ifs/<run>/progress/<robot> after each, then writes
-results.json, curve.png, policies.npz and episodes.gif (common.animation) into --out, sends
-Results on ifs/<run>/results/<robot> and exits.
+results.json, curve.png, policies.npz, episodes.gif (common.animation) and the embedding it
+used last (embedding.npz, common.embedding.store) into --out, sends Results on
+ifs/<run>/results/<robot> and exits.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from pathlib import Path
 
 from common import wire
 from common.animation import save_final_outputs
+from common.embedding.store import EMBEDDING_FILE, save_embedding
 from common.envs.env import Env
 from common.experiment import RunConfig, parse_run_args, run_config_from_args
 from common.pipeline import proxy_skills, run_results
@@ -190,15 +192,20 @@ class Target:
 
     def finish(self, opt: ILQG, logs: list[IterationLog], started: float, command: str
                ) -> None:
-        """Write results.json and curve.png, then the final policies and episodes.gif
-        (:mod:`common.animation`); send Results (re-sent a while until acked)."""
+        """Write results.json and curve.png, then the final policies, episodes.gif
+        (:mod:`common.animation`) and the embedding used last; send Results (re-sent a while
+        until acked)."""
         env = self.cfg.make_env(self.service.robot, self.cfg.spec.test_task)
         results = run_results(self.cfg, env, logs, time.time() - started, command,
                               "distributed")
         path = save_results(results, self.cfg.out)
-        for written in save_final_outputs(self.cfg, opt.policies, say=log.warning,
-                                          robot=self.service.robot):
-            print(f"{ROLE} wrote {written}", flush=True)
+        written = save_final_outputs(self.cfg, opt.policies, say=log.warning,
+                                     robot=self.service.robot)
+        if self.core.used_embedding is not None:
+            written.append(save_embedding(self.core.used_embedding,
+                                          self.cfg.out / EMBEDDING_FILE))
+        for path in written:
+            print(f"{ROLE} wrote {path}", flush=True)
         TargetCheckpoint(self.cfg.out, self.service.bus.keys.run_id).remove()
         msg = wire.Results(self.service.header(), results.experiment, results.method,
                            results.alignment, results.seed, tuple(results.success_rate),

@@ -7,6 +7,7 @@ from dataclasses import replace
 import pytest
 
 from common.embedding import mean_step_offset
+from common.embedding.store import EMBEDDING_FILE, load_embedding
 from common.experiment import METHODS, RunConfig
 from common.inproc import run_inproc
 from common.pipeline import learn_embedding, proxy_data, proxy_skills
@@ -32,7 +33,9 @@ def test_every_method_runs_a_short_transfer(method, cache, tmp_path):
     assert data["episodes_per_iteration"] == 2 * 4
     assert res.success_rate == data["success_rate"]
     assert (tmp_path / "curve.png").stat().st_size > 0
+    assert (tmp_path / EMBEDDING_FILE).is_file() == cfg.uses_embedding
     if method not in ("none", "shaped"):
+        assert load_embedding(tmp_path / EMBEDDING_FILE).method == method
         quality = data["extra"]["embedding_quality"]
         assert quality["ee_std"] > 0 and all(v == v for v in quality.values())  # no NaN
         assert data["extra"]["pairing"] == {"version": 0, "mean_step_offset": 0.0}  # time pairs

@@ -16,6 +16,7 @@ import pytest
 
 from common import wire
 from common.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
+from common.embedding.store import EMBEDDING_FILE, load_embedding
 from common.inproc import run_inproc
 from common.results import load_results
 from common.trajopt.io import load_policies
@@ -78,6 +79,9 @@ def test_run_local_completes_like_inproc(run_cfg) -> None:
     mine, theirs = (load_policies(c.out / POLICIES_FILE) for c in (run_cfg, ref_cfg))
     assert sorted(mine) == sorted(theirs)
     assert all(np.array_equal(mine[m].K, theirs[m].K) for m in mine)
+    f_g = [load_embedding(c.out / EMBEDDING_FILE).to_params() for c in (run_cfg, ref_cfg)]
+    assert all(np.array_equal(f_g[0][part][name], a)
+               for part, arrays in f_g[1].items() for name, a in arrays.items())
 
 
 def test_sigint_to_run_local_leaves_no_child(run_cfg) -> None:
