@@ -61,6 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     from common.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
     from common.experiment import run_config_from_args
     from common.inproc import run_inproc
+    from common.tracking import TRACKING_FILE
 
     cfg = run_config_from_args(ns)
     command = shlex.join(["python", "run_local.py", *(sys.argv[1:] if argv is None else argv)])
@@ -69,8 +70,8 @@ def main(argv: list[str] | None = None) -> int:
 
         return run_distributed(cfg, command, say=_say)
     run_inproc(cfg, say=_say, command=command, on_iteration=final_outputs_hook(cfg, say=_say))
-    _say("wrote " + " and ".join(str(cfg.out / f) for f in (POLICIES_FILE, GIF_FILE)
-                                 if (cfg.out / f).is_file()))
+    _say("wrote " + ", ".join(str(cfg.out / f) for f in (POLICIES_FILE, GIF_FILE, TRACKING_FILE)
+                              if (cfg.out / f).is_file()))
     return 0
 
 

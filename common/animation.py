@@ -19,10 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
+from common.embedding.store import EMBEDDING_FILE, load_embedding
 from common.envs.env import Env
 from common.experiment import RunConfig
 from common.pipeline import skill_spec
-from common.skills import learn_skill
+from common.skills import Skill, learn_skill
+from common.tracking import TRACKING_FILE, save_tracking_plot
 from common.trajopt.algorithm import ILQG, IterationLog, initial_policy
 from common.trajopt.io import save_policies
 from common.trajopt.policy import LinearGaussianPolicy
@@ -99,21 +101,28 @@ def grid_frames(rows: Sequence[Sequence[Tile]]) -> list[np.ndarray]:
                             for row in rows], axis=0) for i in range(n)]
 
 
-def cached_source_demos(cfg: RunConfig) -> dict[int, tuple[np.ndarray, bool]] | None:
-    """Per test condition the source's first successful test demo (else its first) and its
-    outcome, if the run's skill cache holds the source's test skill readably (it is never
-    learned here)."""
+def cached_source_skill(cfg: RunConfig) -> Skill | None:
+    """The source's test skill of the run if its skill cache holds it readably (it is never
+    learned here), else None."""
     spec = cfg.spec
     env = cfg.make_env(spec.source_robot, spec.test_task)
     skill_of = skill_spec(cfg, spec.source_robot, spec.test_task, env.test_conditions)
     if not (Path(cfg.cache) / skill_of.entry_name() / "policies.npz").is_file():
         return None   # common.skills writes an entry's policies.npz last: none, or partial
     try:
-        skill = learn_skill(skill_of, cfg.cache)      # a complete entry: loaded, not learned
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile):   # unreadable: no source row
+        return learn_skill(skill_of, cfg.cache)       # a complete entry: loaded, not learned
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile):   # unreadable
+        return None
+
+
+def cached_source_demos(cfg: RunConfig) -> dict[int, tuple[np.ndarray, bool]] | None:
+    """Per test condition the source's first successful test demo (else its first) and its
+    outcome, from :func:`cached_source_skill` (None without it)."""
+    skill = cached_source_skill(cfg)
+    if skill is None:
         return None
     demos = {}
-    for m in env.test_conditions:
+    for m in skill.spec.conditions:
         i = int(np.argmax(skill.success[m])) if skill.success[m].any() else 0
         demos[m] = (skill.X[m][i], bool(skill.success[m][i]))
     return demos
@@ -143,6 +152,29 @@ def save_gif(frames: Sequence[np.ndarray], path: Path, caption: str,
     return path
 
 
+def initial_policies(cfg: RunConfig, env: Env) -> dict[int, LinearGaussianPolicy]:
+    """The target's policies before its first iteration, per test condition of ``env``."""
+    return {m: initial_policy(env, m, cfg.ilqg(env)) for m in env.test_conditions}
+
+
+def save_tracking(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolicy], path: Path,
+                  robot: str | None = None) -> Path | None:
+    """``tracking.png`` (:mod:`common.tracking`) of a run whose folder holds its f and g and
+    whose skill cache holds the source's test skill; None (nothing written) otherwise."""
+    out = Path(cfg.out)
+    source = cached_source_skill(cfg) if cfg.uses_embedding else None
+    if source is None or not (out / EMBEDDING_FILE).is_file():
+        return None
+    spec = cfg.spec
+    env = cfg.make_env(spec.target_robot if robot is None else robot, spec.test_task)
+    rows = {"initial policy": initial_policies(cfg, env),
+            f"after {cfg.iterations} iterations": policies}
+    title = (f"{cfg.experiment} {cfg.method}-{cfg.alignment}, seed {cfg.seed}: distance to the "
+             "source's feature path along noise-free episodes")
+    return save_tracking_plot(load_embedding(out / EMBEDDING_FILE), source, env, rows,
+                              cfg.seed, path, title)
+
+
 def save_episodes_gif(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolicy],
                       path: Path, robot: str | None = None, stride: int = STRIDE) -> Path:
     """``episodes.gif`` of a run: the source's demonstration on every test condition (where
@@ -153,7 +185,7 @@ def save_episodes_gif(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolic
     robot = spec.target_robot if robot is None else robot
     env = cfg.make_env(robot, spec.test_task)
     steps = range(0, env.T, stride)
-    first = {m: initial_policy(env, m, cfg.ilqg(env)) for m in env.test_conditions}
+    first = initial_policies(cfg, env)
     rows = {"initial policy": policy_tiles(env, first, cfg.seed, steps),
             f"after {cfg.iterations} iterations": policy_tiles(env, policies, cfg.seed, steps)}
     demos = cached_source_demos(cfg) if cfg.uses_embedding else None
@@ -172,19 +204,24 @@ def save_final_outputs(cfg: RunConfig, policies: Mapping[int, LinearGaussianPoli
                        gif: bool = True, say: Callable[[str], None] = print,
                        robot: str | None = None) -> list[Path]:
     """Write the target's final ``policies`` into ``cfg.out`` and, with ``gif``, the run's
-    ``episodes.gif`` (of ``robot``, default the experiment's target); returns the files
-    written. A GIF that cannot be rendered (no OpenGL context for MuJoCo) is reported through
-    ``say`` and skipped: it never costs a run."""
+    ``episodes.gif`` and ``tracking.png`` (of ``robot``, default the experiment's target);
+    returns the files written. A view that cannot be made (no OpenGL context for MuJoCo) is
+    reported through ``say`` and skipped: it never costs a run."""
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     save_policies(out / POLICIES_FILE, dict(policies))
     written = [out / POLICIES_FILE]
-    (out / GIF_FILE).unlink(missing_ok=True)   # an older run's, in the same folder
-    if gif:
+    views = {GIF_FILE: save_episodes_gif, TRACKING_FILE: save_tracking}
+    for name, make in views.items():
+        (out / name).unlink(missing_ok=True)   # an older run's, in the same folder
+        if not gif:
+            continue
         try:
-            written.append(save_episodes_gif(cfg, policies, out / GIF_FILE, robot))
-        except Exception as e:  # rendering is a view of the run, never a reason to lose it
-            say(f"{GIF_FILE} not written: {type(e).__name__}: {e}")
+            path = make(cfg, policies, out / name, robot)
+        except Exception as e:  # a view of the run, never a reason to lose it
+            say(f"{name} not written: {type(e).__name__}: {e}")
+        else:
+            written += [path] if path is not None else []
     return written
 
 

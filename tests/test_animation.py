@@ -19,6 +19,7 @@ from common.animation import (
     save_final_outputs,
 )
 from common.experiment import RunConfig
+from common.tracking import TRACKING_FILE
 from common.trajopt.algorithm import initial_policy
 from common.trajopt.io import load_policies
 
@@ -99,19 +100,49 @@ def test_a_gif_that_cannot_be_rendered_costs_nothing_but_itself(tmp_path, monkey
     assert not (tmp_path / GIF_FILE).exists()
 
 
-def test_run_local_inproc_writes_them_after_its_last_iteration(tmp_path, capsys):
+@pytest.fixture(scope="module")
+def inproc_run(tmp_path_factory):
+    """A tiny ``run_local.py --inproc`` run: its folder, cache and printed output."""
+    import contextlib
+    import io
+
     import run_local
 
+    root = tmp_path_factory.mktemp("inproc")
     argv = ["--inproc", "--experiment", "pull", "--T", "20", "--samples", "2",
             "--skill-iterations", "1", "--iterations", "2", "--embedding-epochs", "2",
-            "--dtw-rounds", "1", "--out", str(tmp_path / "out"), "--cache", str(tmp_path / "c")]
-    assert run_local.main(argv) == 0
-    out = capsys.readouterr().out
-    assert f"wrote {tmp_path / 'out' / POLICIES_FILE} and {tmp_path / 'out' / GIF_FILE}" in out
-    with Image.open(tmp_path / "out" / GIF_FILE) as gif:   # the source's demos on top
+            "--dtw-rounds", "1", "--out", str(root / "out"), "--cache", str(root / "c")]
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        assert run_local.main(argv) == 0
+    return root / "out", root / "c", printed.getvalue()
+
+
+def test_run_local_inproc_writes_them_after_its_last_iteration(inproc_run):
+    folder, _, out = inproc_run
+    assert (f"wrote {folder / POLICIES_FILE}, {folder / GIF_FILE}, {folder / TRACKING_FILE}"
+            in out)
+    assert (folder / TRACKING_FILE).stat().st_size > 0
+    with Image.open(folder / GIF_FILE) as gif:   # the source's demos on top
         assert gif.size[1] > 3 * (TILE + 2 * BORDER)
     env, _ = _policies(RunConfig(**SMALL))
-    assert sorted(load_policies(tmp_path / "out" / POLICIES_FILE)) == sorted(env.test_conditions)
+    assert sorted(load_policies(folder / POLICIES_FILE)) == sorted(env.test_conditions)
+
+
+def test_tracking_measures_the_distance_along_the_policys_own_episode(inproc_run):
+    from common.embedding.store import EMBEDDING_FILE, load_embedding
+    from common.tracking import feature_distances
+
+    folder, _, _ = inproc_run
+    emb, policies = load_embedding(folder / EMBEDDING_FILE), load_policies(folder / POLICIES_FILE)
+    env, _ = _policies(RunConfig(**SMALL))
+    m = env.test_conditions[0]
+    traj = env.rollout(m, lambda t, x: policies[m].act(t, x), seed=7)
+    own = emb.g(traj.X[:, env.agent_slice])
+    dist, ok = feature_distances(emb, own, env, m, policies[m], seed=7)
+    assert dist.shape == (env.T,) and np.all(dist == 0) and ok == bool(env.success(traj))
+    shifted, _ = feature_distances(emb, own + 1.0, env, m, policies[m], seed=7)
+    np.testing.assert_allclose(shifted, np.sqrt(emb.feature_dim), rtol=1e-12)
 
 
 def test_an_unreadable_source_skill_leaves_only_its_row_out(tmp_path):

@@ -199,11 +199,12 @@ class Target:
         results = run_results(self.cfg, env, logs, time.time() - started, command,
                               "distributed")
         path = save_results(results, self.cfg.out)
-        written = save_final_outputs(self.cfg, opt.policies, say=log.warning,
-                                     robot=self.service.robot)
-        if self.core.used_embedding is not None:
+        written = []
+        if self.core.used_embedding is not None:   # first: tracking.png reads it
             written.append(save_embedding(self.core.used_embedding,
                                           self.cfg.out / EMBEDDING_FILE))
+        written += save_final_outputs(self.cfg, opt.policies, say=log.warning,
+                                      robot=self.service.robot)
         for path in written:
             print(f"{ROLE} wrote {path}", flush=True)
         TargetCheckpoint(self.cfg.out, self.service.bus.keys.run_id).remove()

@@ -19,6 +19,7 @@ from common.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
 from common.embedding.store import EMBEDDING_FILE, load_embedding
 from common.inproc import run_inproc
 from common.results import load_results
+from common.tracking import TRACKING_FILE
 from common.trajopt.io import load_policies
 from common.transport import Bus, ZenohSettings
 from services.embedding_learner.core import LearnerCore
@@ -71,6 +72,7 @@ def test_run_local_completes_like_inproc(run_cfg) -> None:
     got = load_results(run_cfg.out / "results.json")
     assert got.extra["mode"] == "distributed" and (run_cfg.out / "curve.png").is_file()
     assert (run_cfg.out / GIF_FILE).stat().st_size > 0
+    assert (run_cfg.out / TRACKING_FILE).stat().st_size > 0
     ref_cfg = replace(run_cfg, out=run_cfg.out.parent / "inproc")
     ref = run_inproc(ref_cfg, say=lambda _m: None, command="",
                      on_iteration=final_outputs_hook(ref_cfg, gif=False))
