@@ -200,22 +200,16 @@ def save_episodes_gif(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolic
     return save_gif(grid_frames(list(rows.values())), path, caption)
 
 
-def save_final_outputs(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolicy],
-                       gif: bool = True, say: Callable[[str], None] = print,
-                       robot: str | None = None) -> list[Path]:
-    """Write the target's final ``policies`` into ``cfg.out`` and, with ``gif``, the run's
-    ``episodes.gif`` and ``tracking.png`` (of ``robot``, default the experiment's target);
-    returns the files written. A view that cannot be made (no OpenGL context for MuJoCo) is
-    reported through ``say`` and skipped: it never costs a run."""
-    out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
-    save_policies(out / POLICIES_FILE, dict(policies))
-    written = [out / POLICIES_FILE]
+def save_views(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolicy],
+               say: Callable[[str], None] = print, robot: str | None = None) -> list[Path]:
+    """Write ``episodes.gif`` and ``tracking.png`` of the final ``policies`` (of ``robot``,
+    default the experiment's target) into ``cfg.out``, replacing older ones; returns those
+    written. A view that cannot be made (no OpenGL context for MuJoCo) is reported through
+    ``say`` and skipped: it never costs a run."""
+    out, written = Path(cfg.out), []
     views = {GIF_FILE: save_episodes_gif, TRACKING_FILE: save_tracking}
     for name, make in views.items():
         (out / name).unlink(missing_ok=True)   # an older run's, in the same folder
-        if not gif:
-            continue
         try:
             path = make(cfg, policies, out / name, robot)
         except Exception as e:  # a view of the run, never a reason to lose it
@@ -223,6 +217,17 @@ def save_final_outputs(cfg: RunConfig, policies: Mapping[int, LinearGaussianPoli
         else:
             written += [path] if path is not None else []
     return written
+
+
+def save_final_outputs(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolicy],
+                       gif: bool = True, say: Callable[[str], None] = print,
+                       robot: str | None = None) -> list[Path]:
+    """Write the target's final ``policies`` into ``cfg.out`` and, with ``gif``, the run's
+    views (:func:`save_views`); returns the files written."""
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    save_policies(out / POLICIES_FILE, dict(policies))
+    return [out / POLICIES_FILE, *(save_views(cfg, policies, say, robot) if gif else [])]
 
 
 def final_outputs_hook(cfg: RunConfig, gif: bool = True, say: Callable[[str], None] = print

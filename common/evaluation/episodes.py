@@ -1,38 +1,43 @@
-"""``episodes.gif`` for finished sweep runs, which keep only their final policies.
+"""``episodes.gif`` and ``tracking.png`` for finished sweep runs, which keep only their data.
 
-    python -m common.evaluation.episodes runs/eval/pull/runs/ifs-time/seed3 [RUN_DIR ...]
+    python -m common.evaluation.episodes docs/results/pull/runs/ifs-time/seed3 [RUN_DIR ...]
 
 A sweep's run folder (``python -m common.evaluation``) holds ``config.json`` (the run's
-options) and ``policies.npz`` (the target's final policies) but no GIF, to keep hundreds of
-runs small; this command renders one into each folder named, as ``run_local.py`` does after a
-run (:func:`common.animation.save_episodes_gif`). Committed folders do not hold their
-``policies.npz``: run the sweep's command (it reuses its finished runs) to have them again.
+options), ``policies.npz`` (the target's final policies) and ``embedding.npz`` (f and g) but no
+views, to keep hundreds of runs small; this command makes them in each folder named, as
+``run_local.py`` does after a run (:func:`common.animation.save_views`). Committed folders do
+not hold their ``.npz`` files: run the sweep's command (it reuses its finished runs, but not
+their ``.npz`` files: those come only with a run made again) to have them.
 """
+
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
-from common.animation import GIF_FILE, POLICIES_FILE, save_episodes_gif
+from common.animation import POLICIES_FILE, save_views
 from common.evaluation.execute import CONFIG_FILE, config_from_record
 from common.experiment import RunConfig
 from common.threads import limit_threads
 from common.trajopt.io import load_policies
 
 
-def render_run(folder: Path, cache: Path = RunConfig.cache) -> Path:
-    """Write ``folder/episodes.gif`` from the run's ``config.json`` and ``policies.npz`` (the
-    source's demonstrations from the skill cache ``cache``, if it holds them)."""
+def render_run(folder: Path, cache: Path = RunConfig.cache,
+               say: Callable[[str], None] = print) -> list[Path]:
+    """Write ``episodes.gif`` and ``tracking.png`` into ``folder`` from the run's
+    ``config.json``, ``policies.npz`` and ``embedding.npz`` (the source's demonstrations from
+    the skill cache ``cache``, if it holds them); returns the files written."""
     folder = Path(folder)
     for name in (CONFIG_FILE, POLICIES_FILE):
         if not (folder / name).is_file():
             raise FileNotFoundError(f"{folder} holds no {name}: not a finished sweep run folder")
     record = json.loads((folder / CONFIG_FILE).read_text())["config"]
     cfg = config_from_record(record, out=folder, cache=cache)
-    return save_episodes_gif(cfg, load_policies(folder / POLICIES_FILE), folder / GIF_FILE)
+    return save_views(cfg, load_policies(folder / POLICIES_FILE), say)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -52,7 +57,9 @@ def main(argv: list[str] | None = None) -> int:
     failed = 0
     for folder in ns.folders:
         try:
-            print(f"wrote {render_run(folder, ns.cache)}", flush=True)
+            written = render_run(folder, ns.cache, say=lambda msg: print(msg, file=sys.stderr))
+            print(f"wrote {', '.join(map(str, written))}", flush=True)
+            failed += not written
         except (OSError, ValueError, KeyError, TypeError, ImportError) as e:  # a bad folder
             print(f"{folder}: {e}", file=sys.stderr, flush=True)
             failed += 1

@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-from common.animation import POLICIES_FILE, final_outputs_hook
+from common.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
 from common.embedding.store import EMBEDDING_FILE
 from common.evaluation import environment
 from common.evaluation.plan import PlannedRun
@@ -26,6 +26,7 @@ from common.inproc import run_inproc
 from common.plugins import load_plugins, plugins_digest
 from common.results import RunResults, load_results
 from common.skills import RUN_CODE, code_fingerprint
+from common.tracking import TRACKING_FILE
 from common.versions import RESULT_PACKAGES, package_versions
 
 Say = Callable[[str], None]
@@ -91,7 +92,8 @@ def run_one(run: PlannedRun, command: str, say: Say) -> Outcome:
     """Run one planned run from scratch in its folder (clearing a stale or partial one)."""
     folder = Path(run.cfg.out)
     folder.mkdir(parents=True, exist_ok=True)
-    for name in (CONFIG_FILE, RESULTS_FILE, POLICIES_FILE, EMBEDDING_FILE, ERROR_FILE):
+    for name in (CONFIG_FILE, RESULTS_FILE, POLICIES_FILE, EMBEDDING_FILE, GIF_FILE,
+                 TRACKING_FILE, ERROR_FILE):   # an older run's, views made of it included
         (folder / name).unlink(missing_ok=True)
     try:
         results = run_inproc(run.cfg, say=lambda msg: say(f"[{run.name} seed {run.seed}] {msg}"),

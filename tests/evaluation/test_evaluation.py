@@ -199,13 +199,14 @@ def test_episodes_command_renders_a_sweep_runs_gif(report, tmp_path, capsys):
 
     from common.animation import BORDER, GIF_FILE, TILE
     from common.evaluation.episodes import main as episodes
+    from common.tracking import TRACKING_FILE
 
     out, args = report
     run = tmp_path / "ifs-time-seed0"
     shutil.copytree(out / "runs" / "ifs-time" / "seed0", run)
     cache = args[args.index("--cache") + 1]
     assert episodes([str(run), "--cache", cache]) == 0
-    assert capsys.readouterr().out == f"wrote {run / GIF_FILE}\n"
+    assert capsys.readouterr().out == f"wrote {run / GIF_FILE}, {run / TRACKING_FILE}\n"
     with Image.open(run / GIF_FILE) as gif:     # the sweep's cache: the source's row on top
         assert gif.size[1] > 3 * (TILE + 2 * BORDER)
     (run / "policies.npz").unlink()               # a committed folder: no policies, no GIF
