@@ -9,6 +9,11 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 RESULTS_VERSION = 1
 
@@ -67,15 +72,35 @@ def load_results(path: Path) -> RunResults:
     return RunResults(**payload)
 
 
-def plot_curves(curves: dict[str, list[float]], path: Path, title: str = "",
-                bands: dict[str, tuple[list[float], list[float]]] | None = None) -> None:
-    """Success rate against target iteration, one line per named curve, saved as a PNG;
-    ``bands`` (lower, upper) per name shades an interval around a curve."""
+def pyplot() -> ModuleType:
+    """matplotlib's pyplot on the file-only Agg backend (no display needed; imported late, as
+    only plotting needs it)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig: Figure, path: Path, title: str | None = None) -> Path:
+    """Lay out ``fig`` (under ``title``), write it to ``path`` (folders made) and close it."""
+    if title is not None:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    pyplot().close(fig)
+    return Path(path)
+
+
+def plot_curves(curves: dict[str, list[float]], path: Path, title: str = "",
+                bands: dict[str, tuple[list[float], list[float]]] | None = None) -> None:
+    """Success rate against target iteration, one line per named curve, saved as a PNG;
+    ``bands`` (lower, upper) per name shades an interval around a curve."""
     from matplotlib.ticker import MaxNLocator
+
+    plt = pyplot()
 
     many = len(curves) > 4   # room for a legend beside the axes
     fig, ax = plt.subplots(figsize=(7.5, 4) if many else (5, 3.2), dpi=120)
@@ -92,6 +117,4 @@ def plot_curves(curves: dict[str, list[float]], path: Path, title: str = "",
         ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
     else:
         ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    save_figure(fig, path)

@@ -18,6 +18,7 @@ import numpy as np
 from common.embedding import Embedding
 from common.envs.env import Env
 from common.pipeline import feature_targets
+from common.results import pyplot, save_figure
 from common.skills import Skill
 from common.trajopt.policy import LinearGaussianPolicy
 
@@ -38,11 +39,7 @@ def save_tracking_plot(emb: Embedding, source: Skill, env: Env,
                        path: Path, title: str) -> Path:
     """One panel per test condition of ``env``: the distance to f̄ along each named policy
     set's episode (the last set's outcome in the panel's title), as a PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     conditions = list(env.test_conditions)
     fig, axes = plt.subplots(1, len(conditions), figsize=(2.6 * len(conditions), 2.6), dpi=110,
                              sharey=True, squeeze=False)
@@ -57,9 +54,4 @@ def save_tracking_plot(emb: Embedding, source: Skill, env: Env,
         ax.tick_params(labelsize=7)
     axes[0][0].set_ylabel("‖g(s_T) − f̄‖", fontsize=8)
     axes[0][-1].legend(fontsize=7, loc="best")
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title)

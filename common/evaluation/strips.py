@@ -17,6 +17,7 @@ from common.animation import episode_frames
 from common.envs.env import Env
 from common.envs.render import strip
 from common.experiment import RunConfig
+from common.results import pyplot, save_figure
 from common.trajopt.algorithm import initial_policy
 from common.trajopt.io import load_policies
 from common.trajopt.policy import LinearGaussianPolicy
@@ -60,11 +61,7 @@ def strip_rows(cfg: RunConfig, finals: dict[str, Path]) -> list[StripRow]:
 
 def save_strips(rows: list[StripRow], path: Path, title: str) -> Path:
     """The rows one under another, each titled with its label and outcome, as a PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     h, w = rows[0].image.shape[:2]
     fig, axes = plt.subplots(len(rows), 1, figsize=(w / 100, len(rows) * (h / 100 + 0.3)),
                              dpi=100, squeeze=False)
@@ -73,9 +70,4 @@ def save_strips(rows: list[StripRow], path: Path, title: str) -> Path:
         ax.set_title(f"{row.label} — {'success' if row.success else 'no success'}",
                      fontsize=8, loc="left")
         ax.axis("off")
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, title)
