@@ -33,6 +33,7 @@ from common import wire
 from common.animation import GIF_FILE
 from common.experiment import RunConfig
 from common.threads import ONE_THREAD
+from common.tracking import TRACKING_FILE
 from common.transport import AliveEvent, Bus, ZenohSettings
 
 log = logging.getLogger(__name__)
@@ -281,7 +282,7 @@ def run_distributed(cfg: RunConfig, command: str, say: Say = print) -> int:
     finally:
         sup.stop()
     if code == EXIT_DONE:
-        shown = [str(cfg.out / f) for f in ("results.json", "curve.png", GIF_FILE)
+        shown = [str(cfg.out / f) for f in ("results.json", "curve.png", GIF_FILE, TRACKING_FILE)
                  if (cfg.out / f).is_file()]
         say("done: " + ", ".join(shown))
     return code
