@@ -8,8 +8,8 @@ the source's test demos (ifs/<run>/test/<source>/<task>) and the weights of its 
 ifs/<run>/latest/weights/<source>/<robot> at start, then ifs/<run>/weights/<source>/<robot>;
 only newer versions are applied). Once it holds its first weights and every test demo it runs
 the iLQG iterations, publishing Progress on ifs/<run>/progress/<robot> after each, then writes
-results.json, curve.png, policies.npz, episodes.gif (common.animation) and the embedding it
-used last (embedding.npz, common.embedding.store) into --out, sends Results on
+results.json, curve.png, the embedding it used last (embedding.npz, common.embedding.store),
+policies.npz, episodes.gif and tracking.png (common.animation) into --out, sends Results on
 ifs/<run>/results/<robot> and exits.
 """
 
