@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import zipfile
 from collections.abc import Callable, Collection, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -115,17 +116,20 @@ def cached_source_skill(cfg: RunConfig) -> Skill | None:
         return None
 
 
-def cached_source_demos(cfg: RunConfig) -> dict[int, tuple[np.ndarray, bool]] | None:
-    """Per test condition the source's first successful test demo (else its first) and its
-    outcome, from :func:`cached_source_skill` (None without it)."""
-    skill = cached_source_skill(cfg)
-    if skill is None:
-        return None
+def source_demos(skill: Skill) -> dict[int, tuple[np.ndarray, bool]]:
+    """Per condition of ``skill`` its first successful demo's states (else its first demo's)
+    and that demo's outcome."""
     demos = {}
     for m in skill.spec.conditions:
         i = int(np.argmax(skill.success[m])) if skill.success[m].any() else 0
         demos[m] = (skill.X[m][i], bool(skill.success[m][i]))
     return demos
+
+
+def cached_source_demos(cfg: RunConfig) -> dict[int, tuple[np.ndarray, bool]] | None:
+    """:func:`source_demos` of :func:`cached_source_skill` (None without it)."""
+    skill = cached_source_skill(cfg)
+    return None if skill is None else source_demos(skill)
 
 
 def save_gif(frames: Sequence[np.ndarray], path: Path, caption: str,
@@ -157,46 +161,59 @@ def initial_policies(cfg: RunConfig, env: Env) -> dict[int, LinearGaussianPolicy
     return {m: initial_policy(env, m, cfg.ilqg(env)) for m in env.test_conditions}
 
 
-def save_tracking(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolicy], path: Path,
-                  robot: str | None = None) -> Path | None:
+@dataclass(frozen=True)
+class Scene:
+    """What a run's views share, made once: the target ``robot``'s test-task env, its initial
+    policies, and the source's test skill if the run used one and the skill cache holds it."""
+
+    robot: str
+    env: Env
+    first: dict[int, LinearGaussianPolicy]
+    source: Skill | None
+
+    @staticmethod
+    def of(cfg: RunConfig, robot: str | None = None) -> Scene:
+        robot = cfg.spec.target_robot if robot is None else robot
+        env = cfg.make_env(robot, cfg.spec.test_task)
+        source = cached_source_skill(cfg) if cfg.uses_embedding else None
+        return Scene(robot, env, initial_policies(cfg, env), source)
+
+
+def _curve(cfg: RunConfig) -> str:
+    return f"{cfg.method}-{cfg.alignment}" if cfg.uses_embedding else cfg.method
+
+
+def save_tracking(cfg: RunConfig, scene: Scene, policies: Mapping[int, LinearGaussianPolicy],
+                  path: Path) -> Path | None:
     """``tracking.png`` (:mod:`common.tracking`) of a run whose folder holds its f and g and
     whose skill cache holds the source's test skill; None (nothing written) otherwise."""
     out = Path(cfg.out)
-    source = cached_source_skill(cfg) if cfg.uses_embedding else None
-    if source is None or not (out / EMBEDDING_FILE).is_file():
+    if scene.source is None or not (out / EMBEDDING_FILE).is_file():
         return None
-    spec = cfg.spec
-    env = cfg.make_env(spec.target_robot if robot is None else robot, spec.test_task)
-    rows = {"initial policy": initial_policies(cfg, env),
-            f"after {cfg.iterations} iterations": policies}
-    title = (f"{cfg.experiment} {cfg.method}-{cfg.alignment}, seed {cfg.seed}: distance to the "
-             "source's feature path along noise-free episodes")
-    return save_tracking_plot(load_embedding(out / EMBEDDING_FILE), source, env, rows,
-                              cfg.seed, path, title)
+    rows = {"initial policy": scene.first, f"after {cfg.iterations} iterations": policies}
+    title = (f"{cfg.experiment} {_curve(cfg)}, seed {cfg.seed}: distance to the source's "
+             "feature path along noise-free episodes")
+    return save_tracking_plot(load_embedding(out / EMBEDDING_FILE), scene.source, scene.env,
+                              rows, cfg.seed, path, title)
 
 
-def save_episodes_gif(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolicy],
-                      path: Path, robot: str | None = None, stride: int = STRIDE) -> Path:
+def save_episodes_gif(cfg: RunConfig, scene: Scene, policies: Mapping[int, LinearGaussianPolicy],
+                      path: Path, stride: int = STRIDE) -> Path:
     """``episodes.gif`` of a run: the source's demonstration on every test condition (where
-    the run used one and the skill cache holds it), then the target ``robot``'s (default: the
-    experiment's) initial and final ``policies``, captioned with the run and the share of
-    episodes that succeed."""
-    spec = cfg.spec
-    robot = spec.target_robot if robot is None else robot
-    env = cfg.make_env(robot, spec.test_task)
+    the scene holds the source's skill), then the target's initial and final ``policies``,
+    captioned with the run and the share of episodes that succeed."""
+    spec, env = cfg.spec, scene.env
     steps = range(0, env.T, stride)
-    first = initial_policies(cfg, env)
-    rows = {"initial policy": policy_tiles(env, first, cfg.seed, steps),
+    rows = {"initial policy": policy_tiles(env, scene.first, cfg.seed, steps),
             f"after {cfg.iterations} iterations": policy_tiles(env, policies, cfg.seed, steps)}
-    demos = cached_source_demos(cfg) if cfg.uses_embedding else None
-    if demos is not None:
+    if scene.source is not None:
         source = cfg.make_env(spec.source_robot, spec.test_task)
-        rows = {f"{spec.source_robot}'s demonstration": replay_tiles(source, demos, steps),
-                **rows}
-    curve = f"{cfg.method}-{cfg.alignment}" if cfg.uses_embedding else cfg.method
+        rows = {f"{spec.source_robot}'s demonstration":
+                replay_tiles(source, source_demos(scene.source), steps), **rows}
     counts = [f"{label} ({sum(ok for _, ok in row)}/{len(row)})" for label, row in rows.items()]
-    caption = (f"{cfg.experiment}: {robot} on {spec.test_task}, {curve}, seed {cfg.seed}; "
-               "one column per test condition, green: success\nrows: " + ", ".join(counts))
+    caption = (f"{cfg.experiment}: {scene.robot} on {spec.test_task}, {_curve(cfg)}, seed "
+               f"{cfg.seed}; one column per test condition, green: success\nrows: "
+               + ", ".join(counts))
     return save_gif(grid_frames(list(rows.values())), path, caption)
 
 
@@ -208,10 +225,16 @@ def save_views(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolicy],
     ``say`` and skipped: it never costs a run."""
     out, written = Path(cfg.out), []
     views = {GIF_FILE: save_episodes_gif, TRACKING_FILE: save_tracking}
-    for name, make in views.items():
+    for name in views:
         (out / name).unlink(missing_ok=True)   # an older run's, in the same folder
+    try:
+        scene = Scene.of(cfg, robot)
+    except Exception as e:  # a view of the run, never a reason to lose it
+        say(f"{', '.join(views)} not written: {type(e).__name__}: {e}")
+        return written
+    for name, make in views.items():
         try:
-            path = make(cfg, policies, out / name, robot)
+            path = make(cfg, scene, policies, out / name)
         except Exception as e:  # a view of the run, never a reason to lose it
             say(f"{name} not written: {type(e).__name__}: {e}")
         else:

@@ -10,7 +10,6 @@ not hold their ``.npz`` files: run the sweep's command (it reuses its finished r
 their ``.npz`` files: those come only with a run made again) to have them.
 """
 
-
 from __future__ import annotations
 
 import argparse
@@ -44,15 +43,15 @@ def main(argv: list[str] | None = None) -> int:
     limit_threads()
     parser = argparse.ArgumentParser(
         prog="python -m common.evaluation.episodes",
-        description="Render episodes.gif (the source's demonstration, the target's initial "
-                    "and final policy on every test condition) into finished sweep run "
-                    "folders.")
+        description="Make episodes.gif (the source's demonstration, the target's initial "
+                    "and final policy on every test condition) and tracking.png (their "
+                    "distance to the source's feature path) in finished sweep run folders.")
     parser.add_argument("folders", nargs="+", type=Path, metavar="RUN_DIR",
                         help="a run folder of a sweep: <out>/runs/<curve>/seed<k>")
     parser.add_argument("--cache", type=Path, default=RunConfig.cache, metavar="DIR",
-                        help="the sweep's skill cache, for the source's demonstrations on the "
-                             "top row (default %(default)s; without them the GIF has the "
-                             "target's two rows)")
+                        help="the sweep's skill cache, for the source's demonstrations "
+                             "(default %(default)s; without them the GIF has the target's two "
+                             "rows and there is no tracking.png)")
     ns = parser.parse_args(argv)
     failed = 0
     for folder in ns.folders:
