@@ -165,11 +165,16 @@ class TargetCore:
         emb = None
         if self.cfg.uses_embedding:
             version, emb = self.weights.current()
-            if version != self._used_version:
+            if version != self._used_version or self._fbars is None:
                 self._fbars = self.demos.feature_targets(emb)
                 self._used_version, self.used_embedding = version, emb
                 log.info("iteration %d uses weights v%d", iteration + 1, version)
         return self._target_costs(emb, self._fbars, iteration)
+
+    def restore_used(self, version: int, emb: Embedding | None) -> None:
+        """Take ``emb`` (weights ``version``) as the one the last costs used: a restarted
+        target's, read from its checkpoint (its feature targets are made at the next costs)."""
+        self._used_version, self.used_embedding = version, emb
 
     @property
     def used_version(self) -> int:

@@ -27,7 +27,8 @@ from pathlib import Path
 
 from common import wire
 from common.animation import save_final_outputs
-from common.embedding.store import EMBEDDING_FILE, save_embedding
+from common.embedding import Embedding
+from common.embedding.store import EMBEDDING_FILE, load_embedding, save_embedding
 from common.envs.env import Env
 from common.experiment import RunConfig, parse_run_args, run_config_from_args
 from common.pipeline import proxy_skills, run_results
@@ -54,42 +55,72 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 
 class TargetCheckpoint:
-    """The optimiser (``common.trajopt.io`` npz, no pickle) and the iteration logs (JSON) of
-    one run's target, written after every iteration, each file replaced atomically."""
+    """The optimiser (``common.trajopt.io`` npz, no pickle), the iteration logs and the weights
+    version last used (JSON), and that version's embedding (``common.embedding.store`` npz) of
+    one run's target, written after every iteration, each file replaced atomically; so a target
+    restarted even after its last iteration still writes the embedding it used."""
 
     def __init__(self, out: Path, run_id: str) -> None:
         self.policies = Path(out) / f"target-checkpoint-{run_id}.npz"
         self.logs = Path(out) / f"target-checkpoint-{run_id}.json"
+        self.embedding = Path(out) / f"target-checkpoint-{run_id}-embedding.npz"
+        self._saved_version: int | None = None
 
-    def save(self, opt: ILQG, logs: list[IterationLog]) -> None:
+    def save(self, opt: ILQG, logs: list[IterationLog],
+             used: tuple[int, Embedding | None] = (-1, None)) -> None:
+        """Write the optimiser and ``logs``, and ``used`` (version, embedding) when its
+        version is not the one written last."""
         self.policies.parent.mkdir(parents=True, exist_ok=True)
+        version, emb = used
+        if emb is not None and version != self._saved_version:
+            tmp = self.embedding.with_suffix(".tmp.npz")
+            save_embedding(emb, tmp)
+            tmp.replace(self.embedding)
+            self._saved_version = version
         tmp = self.policies.with_suffix(".tmp.npz")
         save_checkpoint(tmp, opt)
         tmp.replace(self.policies)
         tmp = self.logs.with_suffix(".tmp")
-        tmp.write_text(json.dumps([asdict(lg) for lg in logs]))
+        tmp.write_text(json.dumps({"logs": [asdict(lg) for lg in logs],
+                                   "weights_version": version if emb is not None else -1}))
         tmp.replace(self.logs)
 
     def remove(self) -> None:
         """Drop the checkpoint once the run's results are written."""
-        self.policies.unlink(missing_ok=True)
-        self.logs.unlink(missing_ok=True)
+        for path in (self.policies, self.logs, self.embedding):
+            path.unlink(missing_ok=True)
 
-    def load(self, env: Env, config: ILQGConfig) -> tuple[ILQG, list[IterationLog]]:
-        """The saved optimiser and logs, or a fresh optimiser if there is no usable pair."""
+    def load(self, env: Env, config: ILQGConfig
+             ) -> tuple[ILQG, list[IterationLog], tuple[int, Embedding | None]]:
+        """The saved optimiser, logs and (version, embedding) used last, or a fresh optimiser
+        if there is no usable pair; (-1, None) for the embedding if it was none or is lost."""
+        fresh = ILQG(env, env.test_conditions, config), [], (-1, None)
         try:
             raw = json.loads(self.logs.read_text())
             logs = [IterationLog(**{k: tuple(v) if isinstance(v, list) else v
-                                    for k, v in entry.items()}) for entry in raw]
+                                    for k, v in entry.items()}) for entry in raw["logs"]]
+            version = int(raw["weights_version"])
             opt = resume(env, config, self.policies)
         except (OSError, ValueError, TypeError, KeyError) as e:
             if self.logs.exists() or self.policies.exists():
                 log.warning("ignoring the checkpoint in %s: %s", self.policies.parent, e)
-            return ILQG(env, env.test_conditions, config), []
+            return fresh
         if opt.iteration != len(logs) or opt.conditions != tuple(env.test_conditions):
             log.warning("ignoring a checkpoint that does not match this run")
-            return ILQG(env, env.test_conditions, config), []
-        return opt, logs
+            return fresh
+        return opt, logs, self._load_used(version)
+
+    def _load_used(self, version: int) -> tuple[int, Embedding | None]:
+        if version < 0:
+            return -1, None
+        try:
+            emb = load_embedding(self.embedding)
+        except (OSError, ValueError) as e:
+            log.warning("the checkpoint's embedding is lost (%s): no %s at the end",
+                        e, EMBEDDING_FILE)
+            return -1, None
+        self._saved_version = version
+        return version, emb
 
 
 class Target:
@@ -169,14 +200,16 @@ class Target:
         Returns the optimiser (its final policies) and every iteration's log."""
         env = self.cfg.make_env(self.service.robot, self.cfg.spec.test_task)
         checkpoint = TargetCheckpoint(self.cfg.out, self.service.bus.keys.run_id)
-        opt, logs = checkpoint.load(env, self.cfg.ilqg(env))
+        opt, logs, used = checkpoint.load(env, self.cfg.ilqg(env))
+        self.core.restore_used(*used)
         if logs:
             log.info("resumed from %s after iteration %d", checkpoint.policies, len(logs))
-            print(f"{ROLE} resumed at iteration {len(logs) + 1}", flush=True)
+            print(f"{ROLE} resumed at iteration {len(logs) + 1}" if len(logs) < self.cfg.iterations
+                  else f"{ROLE} resumed after its last iteration ({len(logs)})", flush=True)
         for i in range(len(logs), self.cfg.iterations):
             with self.service.interruptible():
                 logs.append(opt.iterate(self.core.costs(env, i)))
-            checkpoint.save(opt, logs)
+            checkpoint.save(opt, logs, (self.core.used_version, self.core.used_embedding))
             self.publish_progress(logs[-1], env)
         return opt, logs
 
@@ -205,8 +238,8 @@ class Target:
                                           self.cfg.out / EMBEDDING_FILE))
         written += save_final_outputs(self.cfg, opt.policies, say=log.warning,
                                       robot=self.service.robot)
-        for path in written:
-            print(f"{ROLE} wrote {path}", flush=True)
+        for file in written:
+            print(f"{ROLE} wrote {file}", flush=True)
         TargetCheckpoint(self.cfg.out, self.service.bus.keys.run_id).remove()
         msg = wire.Results(self.service.header(), results.experiment, results.method,
                            results.alignment, results.seed, tuple(results.success_rate),

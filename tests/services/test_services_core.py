@@ -16,6 +16,7 @@ from common.embedding import TrajKey
 from common.experiment import RunConfig, add_run_args, run_config_from_args
 from common.pipeline import all_feature_targets, learn_embedding, proxy_data
 from common.skills import RUN_CODE, code_fingerprint
+from common.trajopt.algorithm import ILQG
 from common.transport import AliveEvent
 from services.embedding_learner.core import (
     LearnerCore,
@@ -34,6 +35,7 @@ from services.messages import (
     weights_message,
 )
 from services.target_agent.core import TargetCore, WeightsSlot
+from services.target_agent.main import TargetCheckpoint
 
 SRC = placeholder_header("t", "source-agent", "arm3")
 TGT = placeholder_header("t", "target-agent", "arm4")
@@ -234,6 +236,35 @@ def test_target_feature_targets_match_inproc(tiny_cfg, tiny_skills) -> None:
         np.testing.assert_array_equal(got[m], fbar)
     with pytest.raises(ValueError, match="expected arm3/button"):
         core.add_demo(replace(demos[0], task="pull"))
+
+
+def test_target_checkpoint_keeps_the_embedding_used(tmp_path: Path, tiny_cfg, tiny_skills
+                                                     ) -> None:
+    """A target restarted after its last iteration computes no costs: the checkpoint gives it
+    the weights it used (version and arrays); a lost embedding file loses only that."""
+    msg = _weights(tiny_cfg, tiny_skills, 4)
+    emb = embedding_from_message(msg)
+    env = tiny_cfg.make_env("arm4", "button")
+    opt = ILQG(env, env.test_conditions, tiny_cfg.ilqg(env))
+    TargetCheckpoint(tmp_path, "r").save(opt, [], (4, emb))
+    _, logs, (version, got) = TargetCheckpoint(tmp_path, "r").load(env, tiny_cfg.ilqg(env))
+    assert logs == [] and version == 4
+    mine, theirs = got.to_params(), emb.to_params()
+    assert all(np.array_equal(mine[part][name], a)
+               for part, arrays in theirs.items() for name, a in arrays.items())
+    core = TargetCore(tiny_cfg, "arm4")
+    for d in reference_messages(SRC, tiny_skills["test"]):
+        core.add_demo(d)
+    core.restore_used(version, got)
+    core.offer_weights(msg)
+    assert core.used_embedding is got and core.used_version == 4
+    core.costs(env, 0)  # the same version held: its feature targets are made all the same
+    assert core._fbars is not None
+    TargetCheckpoint(tmp_path, "r").embedding.unlink()
+    opt2, _, used = TargetCheckpoint(tmp_path, "r").load(env, tiny_cfg.ilqg(env))
+    assert used == (-1, None) and opt2.iteration == opt.iteration
+    TargetCheckpoint(tmp_path, "r").remove()
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_run_config_argv_round_trips(tmp_path: Path) -> None:
