@@ -20,7 +20,7 @@ from dataclasses import replace
 
 from common.envs import make_env
 from common.trajopt import ILQG
-from common.trajopt.experiment import config_for
+from common.trajopt.defaults import config_for
 
 
 def peak_rss_mib() -> float:

@@ -19,7 +19,7 @@ from common.embedding.pairing import check_min_gain
 from common.envs import PAIRS, ROBOTS, Env, make_env
 from common.plugins import add_plugin_args, check_new_name, load_plugins, plugins_in_argv
 from common.trajopt.algorithm import ILQGConfig, check_keep_solved_from
-from common.trajopt.experiment import config_for
+from common.trajopt.defaults import config_for
 
 METHODS = (*EMBEDDING_METHODS, "shaped")
 """The built-in methods of a run; `method_choices` adds those plugins register."""

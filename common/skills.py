@@ -32,7 +32,7 @@ from common.envs import ROBOTS, TASKS, make_env
 from common.envs.model import model_digest
 from common.trajectory import Trajectory
 from common.trajopt.algorithm import ILQG, ILQGConfig, IterationLog
-from common.trajopt.experiment import config_for
+from common.trajopt.defaults import config_for
 from common.trajopt.io import load_policies, save_policies
 from common.trajopt.policy import LinearGaussianPolicy
 from common.trajopt.sampling import sample_condition
@@ -46,6 +46,9 @@ SKILL_CODE = ("assets/*.xml", "common/envs/*.py", "common/trajopt/*.py", "common
               "common/trajectory.py", "common/skills.py")
 RUN_CODE = (*SKILL_CODE, "common/embedding/*.py", "common/pipeline.py", "common/inproc.py",
             "common/experiment.py")
+COMMAND_LINES = ("common/trajopt/experiment.py", "common/envs/demo.py")
+"""Modules under those patterns that only a command line runs (no skill or run imports them:
+tests/test_fingerprint.py checks it), left out of the hash so editing them keeps caches valid."""
 
 
 class _DropDocstrings(ast.NodeTransformer):
@@ -74,11 +77,14 @@ def code_digest(path: Path) -> bytes:
 @functools.cache
 def code_fingerprint(patterns: tuple[str, ...] = SKILL_CODE) -> str:
     """Hash of the models and code files matching ``patterns`` (default: what a skill depends
-    on; ``RUN_CODE``: what a whole transfer run depends on). Docstrings, comments and layout
-    are left out (:func:`code_digest`), so editing them keeps cached skills and runs valid."""
+    on; ``RUN_CODE``: what a whole transfer run depends on), but :data:`COMMAND_LINES`.
+    Docstrings, comments and layout are left out (:func:`code_digest`), so editing them keeps
+    cached skills and runs valid."""
     h = hashlib.sha256()
     for pattern in patterns:
         for path in sorted(_ROOT.glob(pattern)):
+            if path.relative_to(_ROOT).as_posix() in COMMAND_LINES:
+                continue
             h.update(path.name.encode())
             h.update(code_digest(path))
     return h.hexdigest()[:16]
@@ -97,7 +103,7 @@ class SkillSpec:
         seed: seed of the optimiser and of the demos' noise.
         T: episode length.
         ilqg: the optimiser's hyper-parameters (its seed is replaced by ``seed``); default: the
-            defaults with the robot's own PD gains (``common.trajopt.experiment.config_for``).
+            defaults with the robot's own PD gains (``common.trajopt.defaults.config_for``).
     """
 
     robot: str

@@ -1,11 +1,13 @@
 """The code fingerprint that keys cached skills and runs: docstrings, comments and layout do
 not change it; code does."""
 
+import ast
 from pathlib import Path
 
 import pytest
 
-from common.skills import RUN_CODE, code_digest, code_fingerprint
+from common import skills
+from common.skills import COMMAND_LINES, RUN_CODE, code_digest, code_fingerprint
 
 BASE = '''"""Module doc."""
 
@@ -74,3 +76,32 @@ def test_a_skill_learned_under_another_mujoco_is_another_cache_entry(monkeypatch
     monkeypatch.setattr(skills, "package_versions",
                         lambda packages: {**real(packages), "mujoco": "9.9.9"})
     assert spec.key() != key
+
+
+def test_a_command_line_module_is_left_out_and_no_run_code_imports_one(tmp_path, monkeypatch):
+    """Editing ``python -m common.trajopt.experiment`` keeps every cache valid, which is right
+    only while no module of the hashed code imports it (at any depth of the file)."""
+    for name in ("common/trajopt/algorithm.py", *COMMAND_LINES):
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text(BASE)
+    monkeypatch.setattr(skills, "_ROOT", tmp_path)
+    fingerprint = code_fingerprint.__wrapped__
+    before = fingerprint(("common/trajopt/*.py", "common/envs/*.py"))
+    for name in COMMAND_LINES:
+        (tmp_path / name).write_text(BASE.replace("2.0", "3.0"))
+    assert fingerprint(("common/trajopt/*.py", "common/envs/*.py")) == before
+    (tmp_path / "common/trajopt/algorithm.py").write_text(BASE.replace("2.0", "3.0"))
+    assert fingerprint(("common/trajopt/*.py", "common/envs/*.py")) != before
+    monkeypatch.undo()
+
+    excluded = {name.removesuffix(".py").replace("/", ".") for name in COMMAND_LINES}
+    root = Path(skills.__file__).resolve().parent.parent
+    hashed = {path for pattern in RUN_CODE for path in root.glob(pattern)
+              if path.suffix == ".py" and path.relative_to(root).as_posix() not in COMMAND_LINES}
+    assert len(hashed) > 20
+    for path in hashed:
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or "", *(f"{node.module}.{a.name}" for a in node.names)]
+                     if isinstance(node, ast.ImportFrom) else [])
+            assert not excluded & set(names), f"{path} imports a command line module"

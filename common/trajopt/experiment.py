@@ -22,13 +22,14 @@ import json
 import shlex
 import sys
 import time
-from dataclasses import asdict, fields, replace
+from dataclasses import asdict, fields
 from pathlib import Path
 
 import numpy as np
 
 from common.plugins import add_plugin_args, load_plugins
 from common.trajopt.algorithm import ILQGConfig, IterationLog, run_ilqg
+from common.trajopt.defaults import config_for
 from common.trajopt.io import save_policies
 
 RESULTS_VERSION = 1
@@ -37,26 +38,6 @@ RESULTS_VERSION = 1
 def iterations_to(success: list[float], level: float) -> int | None:
     """How many iterations it took until one iteration's samples reached ``level``."""
     return next((i + 1 for i, s in enumerate(success) if s >= level - 1e-12), None)
-
-
-TASK_OVERRIDES: dict[str, dict[str, object]] = {"push": {"dyn_regularization": 1e-5}}
-"""Per-task changes to :class:`ILQGConfig` (the same for every seed and robot). push: a ridge of
-1e-5 instead of 1e-6 on the ``[xu, xu]`` block of the dynamics fits. The puck's state is the
-same in every sample until the arm touches it, which left the fitted dynamics' puck columns
-unidentified (spectral radii ~5 on arm4, seed 0); the η search then climbed to its ceiling and
-gave up (``TrajOptError``). On pull and peg 1e-5 did worse than 1e-6 (docs/trajopt.md)."""
-
-
-def config_for(env: object, **overrides: object) -> ILQGConfig:
-    """The default config with the robot's own PD gains (if the env names them) and the task's
-    :data:`TASK_OVERRIDES`, then ``overrides``."""
-    cfg = ILQGConfig()
-    spec = getattr(env, "robot_spec", None)
-    if spec is not None and getattr(spec, "pd_gains", None):
-        kp, kd = spec.pd_gains
-        cfg = replace(cfg, pd_gains=kp, pd_vel_gains_mult=kd / kp)
-    cfg = replace(cfg, **TASK_OVERRIDES.get(getattr(env, "task", None), {}))
-    return replace(cfg, **overrides)
 
 
 def summarise(logs: list[IterationLog]) -> dict:

@@ -13,7 +13,7 @@ from common.evaluation.execute import config_record
 from common.experiment import RunConfig, add_run_args, run_config_from_args
 from common.inproc import run_inproc
 from common.pipeline import run_results
-from common.trajopt.experiment import config_for
+from common.trajopt.defaults import config_for
 
 
 def test_the_option_reaches_the_target_and_only_it():

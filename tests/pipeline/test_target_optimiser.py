@@ -5,7 +5,7 @@ import pytest
 
 from common.envs import make_env
 from common.experiment import EXPERIMENTS, RunConfig
-from common.trajopt.experiment import config_for
+from common.trajopt.defaults import config_for
 
 
 @pytest.mark.parametrize("name", sorted(EXPERIMENTS))

@@ -4,7 +4,7 @@ import numpy as np
 
 from common.envs import make_env
 from common.trajopt import run_ilqg
-from common.trajopt.experiment import config_for
+from common.trajopt.defaults import config_for
 
 
 def test_arm3_reach_cost_decreases():
