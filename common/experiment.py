@@ -49,8 +49,10 @@ class AlphaSchedule:
 class ExperimentSpec:
     """Which robots, which proxy skills, which test skill, the default transfer weight,
     whether the target's iLQG rejects updates that made its fitted cost worse, its KL step,
-    and by default how many fits of the embedding make the run's ensemble and how loud the
-    velocities are in the embedding's input (``EmbeddingConfig.velocity_weight``)."""
+    and by default how many fits of the embedding make the run's ensemble, how loud the
+    velocities are in the embedding's input (``EmbeddingConfig.velocity_weight``) and how many
+    target iterations a run takes when the command line does not say (``run_local.py``, the
+    services and the sweeps alike)."""
 
     name: str
     source_robot: str
@@ -62,19 +64,20 @@ class ExperimentSpec:
     kl_step: float = 1.0
     embedding_members: int = 1
     velocity_weight: float = 1.0
+    iterations: int = 10
 
 
 EXPERIMENTS = {
     # button's KL step was chosen on tuning seeds 100-109 (docs/results/button-target-variants)
     "button": ExperimentSpec("button", "arm3", "arm4", ("reach", "push", "peg"), "button",
-                             AlphaSchedule(1.0), kl_step=2.0),
+                             AlphaSchedule(1.0), kl_step=2.0, iterations=15),
     # pull's schedule and reject_worse were chosen on tuning seeds 100-103 and 105
     # (docs/results/pull-alpha-tuning), its three embedding members on seeds 100-103 and
     # 105-119 (docs/results/pull-target-variants), its velocity weight on seeds 100-103 and
     # 105-119 (docs/results/velocity-weight: 0.3, then 0.1)
     "pull": ExperimentSpec("pull", "arm3", "tendon3", ("reach",), "pull",
                            AlphaSchedule(10.0, late_alpha=5.0, decay_from=12), reject_worse=True,
-                           embedding_members=3, velocity_weight=0.1),
+                           embedding_members=3, velocity_weight=0.1, iterations=20),
 }
 
 
@@ -185,7 +188,7 @@ class RunConfig:
     alignment: str = "time"
     proxies: tuple[str, ...] | None = None
     seed: int = 0
-    iterations: int = 10
+    iterations: int = 10   # a command line's default is the experiment's (ExperimentSpec)
     skill_iterations: int = 15
     samples: int = 5
     T: int = 100
@@ -308,6 +311,13 @@ def _with_default(text: str, value: object) -> str:
     return f"{text.rstrip('.')} (default {value})."
 
 
+def add_iterations_arg(parser: Options, text: str) -> None:
+    """``--iterations``, default None: the experiment's (:attr:`ExperimentSpec.iterations`)."""
+    parser.add_argument("--iterations", type=int, default=None, metavar="N",
+                        help=_with_default(text, "the experiment's: " + ", ".join(
+                            f"{e.name} {e.iterations}" for e in EXPERIMENTS.values())))
+
+
 def add_run_args(parser: argparse.ArgumentParser) -> None:
     """The experiment options, documented from :class:`RunConfig`, in groups."""
     h, d = _field_help(), RunConfig()
@@ -318,9 +328,9 @@ def add_run_args(parser: argparse.ArgumentParser) -> None:
     what.add_argument("--alignment", choices=ALIGNMENTS, default=d.alignment,
                       help=h["alignment"])
     what.add_argument("--proxies", nargs="+", default=None, metavar="TASK", help=h["proxies"])
-    for name in ("seed", "iterations"):
-        what.add_argument("--" + name, type=int, default=getattr(d, name), metavar="N",
-                          help=_with_default(h[name], getattr(d, name)))
+    what.add_argument("--seed", type=int, default=d.seed, metavar="N",
+                      help=_with_default(h["seed"], d.seed))
+    add_iterations_arg(what, h["iterations"])
     add_size_args(parser.add_argument_group("sizes"))
     add_target_args(parser.add_argument_group("the target: transfer weight and optimiser"))
     add_embedding_args(parser.add_argument_group("the embedding"))
@@ -397,6 +407,9 @@ def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
     """The RunConfig the parsed options describe."""
     names = {f.name for f in fields(RunConfig)}
     kwargs = {k: v for k, v in vars(ns).items() if k in names}
+    if kwargs.get("iterations") is None:
+        kwargs["iterations"] = EXPERIMENTS[kwargs.get("experiment", RunConfig.experiment)
+                                           ].iterations
     for name in ("proxies", "plugins"):
         if kwargs.get(name):
             kwargs[name] = tuple(kwargs[name])
@@ -406,5 +419,6 @@ def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
 __all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "EXPERIMENTS", "EXPERIMENT_CHOICES",
            "METHODS", "METHOD_CHOICES", "NO_EMBEDDING", "SIZE_OPTIONS", "TRANSFER_SCALES",
            "LiveChoices", "method_choices", "AlphaSchedule", "ExperimentSpec", "Options",
-           "RunConfig", "add_embedding_args", "add_plugin_args", "add_run_args", "add_size_args",
-           "add_target_args", "parse_run_args", "register_experiment", "run_config_from_args"]
+           "RunConfig", "add_embedding_args", "add_iterations_arg", "add_plugin_args",
+           "add_run_args", "add_size_args", "add_target_args", "parse_run_args",
+           "register_experiment", "run_config_from_args"]

@@ -14,17 +14,19 @@ from pathlib import Path
 
 from common.evaluation.execute import run_sweep
 from common.evaluation.parallel import WORKER_FLAG, run_parallel, seed_groups
-from common.evaluation.plan import DEFAULT_ITERATIONS, DEFAULT_SEEDS, SweepConfig, plan_runs
+from common.evaluation.plan import DEFAULT_SEEDS, SweepConfig, plan_runs
 from common.evaluation.report import write_report
 from common.experiment import (
     ALIGNMENTS,
     EXPERIMENT_CHOICES,
+    EXPERIMENTS,
     METHOD_CHOICES,
     METHODS,
     SIZE_OPTIONS,
     RunConfig,
     _field_help,
     add_embedding_args,
+    add_iterations_arg,
     add_plugin_args,
     add_size_args,
     add_target_args,
@@ -46,9 +48,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                       help="also train ifs on each single proxy task (button)")
     what.add_argument("--seeds", nargs="+", type=int, default=list(DEFAULT_SEEDS), metavar="N",
                       help=f"default {' '.join(map(str, DEFAULT_SEEDS))}")
-    what.add_argument("--iterations", type=int, default=None, metavar="N",
-                      help="target iterations (default " + ", ".join(
-                          f"{e} {n}" for e, n in DEFAULT_ITERATIONS.items()) + ")")
+    add_iterations_arg(what, "target iterations of every run")
     add_size_args(p.add_argument_group("sizes"))
     add_target_args(p.add_argument_group("the target: transfer weight and optimiser"))
     add_embedding_args(p.add_argument_group("the embedding"))
@@ -69,7 +69,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def sweep_from_args(ns: argparse.Namespace) -> SweepConfig:
     """The sweep the parsed options describe."""
     sizes = {name: getattr(ns, name) for name in SIZE_OPTIONS}
-    iterations = ns.iterations or DEFAULT_ITERATIONS.get(ns.experiment, RunConfig().iterations)
+    iterations = ns.iterations or EXPERIMENTS[ns.experiment].iterations
     base = RunConfig(experiment=ns.experiment, iterations=iterations, alpha=ns.alpha,
                      late_alpha=ns.late_alpha, decay_from=ns.decay_from,
                      transfer_scale=ns.transfer_scale, dtw_band=ns.dtw_band,

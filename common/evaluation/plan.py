@@ -13,7 +13,6 @@ from pathlib import Path
 from common.experiment import ALIGNMENTS, EXPERIMENTS, METHODS, NO_EMBEDDING, RunConfig
 
 DEFAULT_SEEDS = (0, 1, 2, 3, 4)
-DEFAULT_ITERATIONS = {"button": 15, "pull": 20}
 
 
 @dataclass(frozen=True)
