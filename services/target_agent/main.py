@@ -94,7 +94,6 @@ class TargetCheckpoint:
              ) -> tuple[ILQG, list[IterationLog], tuple[int, Embedding | None]]:
         """The saved optimiser, logs and (version, embedding) used last, or a fresh optimiser
         if there is no usable pair; (-1, None) for the embedding if it was none or is lost."""
-        fresh = ILQG(env, env.test_conditions, config), [], (-1, None)
         try:
             raw = json.loads(self.logs.read_text())
             logs = [IterationLog(**{k: tuple(v) if isinstance(v, list) else v
@@ -104,10 +103,10 @@ class TargetCheckpoint:
         except (OSError, ValueError, TypeError, KeyError) as e:
             if self.logs.exists() or self.policies.exists():
                 log.warning("ignoring the checkpoint in %s: %s", self.policies.parent, e)
-            return fresh
+            return ILQG(env, env.test_conditions, config), [], (-1, None)
         if opt.iteration != len(logs) or opt.conditions != tuple(env.test_conditions):
             log.warning("ignoring a checkpoint that does not match this run")
-            return fresh
+            return ILQG(env, env.test_conditions, config), [], (-1, None)
         return opt, logs, self._load_used(version)
 
     def _load_used(self, version: int) -> tuple[int, Embedding | None]:
