@@ -4,7 +4,7 @@
     python run_local.py --inproc [options]   # the whole experiment in one process
     python run_local.py --demo               # a scripted episode of every robot × task
 
-Options are those of :class:`common.experiment.RunConfig` (see ``--help``).
+Options are those of :class:`common.run.experiment.RunConfig` (see ``--help``).
 """
 
 from __future__ import annotations
@@ -15,11 +15,11 @@ import shlex
 import sys
 from pathlib import Path
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    from common.experiment import add_run_args, parse_run_args
+    from common.run.experiment import add_run_args, parse_run_args
 
     parser = argparse.ArgumentParser(
         description="Transfer a skill between robots through a learned invariant feature space "
@@ -58,10 +58,10 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s: %(message)s")
     if ns.demo:
         return run_demos(Path(ns.out) / "demo")
-    from common.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
-    from common.experiment import run_config_from_args
-    from common.inproc import run_inproc
-    from common.tracking import TRACKING_FILE
+    from common.run.experiment import run_config_from_args
+    from common.run.inproc import run_inproc
+    from common.run.views.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
+    from common.run.views.tracking import TRACKING_FILE
 
     cfg = run_config_from_args(ns)
     command = shlex.join(["python", "run_local.py", *(sys.argv[1:] if argv is None else argv)])

@@ -12,7 +12,7 @@ condition's transfer cost (autograd Jacobian included) through a random MLP ense
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 

@@ -2,7 +2,7 @@
 
 A command run as ``python -m package.module`` imports ``package`` first; if its ``__init__``
 imported numpy or torch eagerly, the command could no longer limit BLAS/OpenMP threads before
-they load (:mod:`common.threads`). Such packages name their exports here instead.
+they load (:mod:`common.run.threads`). Such packages name their exports here instead.
 """
 
 from __future__ import annotations

@@ -29,12 +29,11 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import IO
 
-from common import wire
-from common.animation import GIF_FILE
-from common.experiment import RunConfig
-from common.threads import ONE_THREAD
-from common.tracking import TRACKING_FILE
-from common.transport import AliveEvent, Bus, ZenohSettings
+from common.bus import AliveEvent, Bus, ZenohSettings, wire
+from common.run.experiment import RunConfig
+from common.run.threads import ONE_THREAD
+from common.run.views.animation import GIF_FILE
+from common.run.views.tracking import TRACKING_FILE
 
 log = logging.getLogger(__name__)
 REPO_ROOT = Path(__file__).resolve().parents[1]

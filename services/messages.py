@@ -14,13 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from common import wire
+from common.bus import wire
 from common.embedding import Embedding, Pairing, TrajKey
 from common.embedding.store import F_PARTS, G_PARTS, embedding_from_flat, flat_params
 from common.envs import make_env
-from common.experiment import RunConfig
-from common.pipeline import agent_states, trajectory_keys
-from common.skills import Skill
+from common.run.experiment import RunConfig
+from common.run.pipeline import agent_states, trajectory_keys
+from common.run.skills import Skill
 
 PLACEHOLDER_SEQ = 0
 """Messages built here carry seq 0; `ReliableSender.send` stamps its own header."""

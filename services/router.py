@@ -14,7 +14,7 @@ import signal
 import sys
 import threading
 
-from common.transport import ZenohSettings, open_session
+from common.bus import ZenohSettings, open_session
 
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
 

@@ -25,9 +25,8 @@ import threading
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-from common import wire
-from common.experiment import add_run_args
-from common.transport import AliveEvent, Bus, ReliableSender, add_zenoh_args, settings_from_args
+from common.bus import AliveEvent, Bus, ReliableSender, add_zenoh_args, settings_from_args, wire
+from common.run.experiment import add_run_args
 
 log = logging.getLogger("services")
 

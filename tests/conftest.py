@@ -1,7 +1,7 @@
-"""Suite-wide settings: one BLAS/OpenMP thread, as the services and sweeps run (common.threads),
+"""Suite-wide settings: one BLAS/OpenMP thread, as the services and sweeps run (common.run.threads),
 so in-process results equal those of the service processes the tests start."""
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 

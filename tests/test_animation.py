@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from common import animation
-from common.animation import (
+from common.run.experiment import RunConfig
+from common.run.views import animation
+from common.run.views.animation import (
     BORDER,
     GIF_FILE,
     POLICIES_FILE,
@@ -18,8 +19,7 @@ from common.animation import (
     replay_tiles,
     save_final_outputs,
 )
-from common.experiment import RunConfig
-from common.tracking import TRACKING_FILE
+from common.run.views.tracking import TRACKING_FILE
 from common.trajopt.algorithm import initial_policy
 from common.trajopt.io import load_policies
 
@@ -131,7 +131,7 @@ def test_run_local_inproc_writes_them_after_its_last_iteration(inproc_run):
 
 def test_tracking_measures_the_distance_along_the_policys_own_episode(inproc_run):
     from common.embedding.store import EMBEDDING_FILE, load_embedding
-    from common.tracking import feature_distances
+    from common.run.views.tracking import feature_distances
 
     folder, _, _ = inproc_run
     emb, policies = load_embedding(folder / EMBEDDING_FILE), load_policies(folder / POLICIES_FILE)
@@ -146,7 +146,7 @@ def test_tracking_measures_the_distance_along_the_policys_own_episode(inproc_run
 
 
 def test_an_unreadable_source_skill_leaves_only_its_row_out(tmp_path):
-    from common.pipeline import skill_spec
+    from common.run.pipeline import skill_spec
 
     cfg = RunConfig(out=tmp_path, cache=tmp_path / "cache", **SMALL)
     source = cfg.make_env(cfg.spec.source_robot, cfg.spec.test_task)

@@ -6,8 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from common import skills
-from common.skills import COMMAND_LINES, RUN_CODE, code_digest, code_fingerprint
+from common.run import fingerprint as fingerprint_module
+from common.run import skills
+from common.run.fingerprint import COMMAND_LINES, RUN_CODE, code_digest, code_fingerprint
 
 BASE = '''"""Module doc."""
 
@@ -67,7 +68,7 @@ def test_the_run_fingerprint_covers_more_than_the_skill_one():
 
 
 def test_a_skill_learned_under_another_mujoco_is_another_cache_entry(monkeypatch):
-    from common import skills
+    from common.run import skills
 
     spec = skills.SkillSpec("arm3", "reach", (0, 1))
     key = spec.key()
@@ -79,12 +80,12 @@ def test_a_skill_learned_under_another_mujoco_is_another_cache_entry(monkeypatch
 
 
 def test_a_command_line_module_is_left_out_and_no_run_code_imports_one(tmp_path, monkeypatch):
-    """Editing ``python -m common.trajopt.experiment`` keeps every cache valid, which is right
+    """Editing ``python -m common.envs.demo`` keeps every cache valid, which is right
     only while no module of the hashed code imports it (at any depth of the file)."""
     for name in ("common/trajopt/algorithm.py", *COMMAND_LINES):
         (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / name).write_text(BASE)
-    monkeypatch.setattr(skills, "_ROOT", tmp_path)
+    monkeypatch.setattr(fingerprint_module, "_ROOT", tmp_path)
     fingerprint = code_fingerprint.__wrapped__
     before = fingerprint(("common/trajopt/*.py", "common/envs/*.py"))
     for name in COMMAND_LINES:
@@ -95,7 +96,7 @@ def test_a_command_line_module_is_left_out_and_no_run_code_imports_one(tmp_path,
     monkeypatch.undo()
 
     excluded = {name.removesuffix(".py").replace("/", ".") for name in COMMAND_LINES}
-    root = Path(skills.__file__).resolve().parent.parent
+    root = Path(fingerprint_module.__file__).resolve().parents[2]
     hashed = {path for pattern in RUN_CODE for path in root.glob(pattern)
               if path.suffix == ".py" and path.relative_to(root).as_posix() not in COMMAND_LINES}
     assert len(hashed) > 20

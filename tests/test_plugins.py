@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from common.evaluation.execute import config_record
-from common.experiment import RunConfig
-from common.plugins import load_plugins, plugins_digest, plugins_in_argv
+from common.run.experiment import RunConfig
+from common.run.plugins import load_plugins, plugins_digest, plugins_in_argv
 from services.launcher import run_config_argv
 from tests.transport._procs import REPO_ROOT, Child
 
@@ -94,7 +94,7 @@ def test_a_learner_refits_rather_than_serve_a_fit_made_by_other_plugin_code(tmp_
 
 
 def test_ilqg_alone_learns_a_plugin_task(tmp_path):
-    argv = ["-m", "common.trajopt.experiment", "--plugins", EXAMPLE, "--robot", "arm4",
+    argv = ["-m", "common.run.learn_skill", "--plugins", EXAMPLE, "--robot", "arm4",
             "--task", "late_reach", "--cost", "sparse", "--iterations", "1", "--seeds", "0",
             "--T", "20", "--out", str(tmp_path)]
     with Child(argv) as child:
@@ -104,8 +104,8 @@ def test_ilqg_alone_learns_a_plugin_task(tmp_path):
 
 
 def test_the_robot_example_registers_a_five_link_arm():
-    code = ("from common.plugins import load_plugins; load_plugins(['docs/examples/arm5.py']); "
-            "from common.envs import make_env; from common.experiment import RunConfig; "
+    code = ("from common.run.plugins import load_plugins; load_plugins(['docs/examples/arm5.py']); "
+            "from common.envs import make_env; from common.run.experiment import RunConfig; "
             "env = make_env('arm5', 'peg', T=10); "
             "print('dims', env.dX, env.dU, RunConfig(experiment='arm5_button').spec.target_robot)")
     with Child(["-c", code]) as child:

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from common.results import RunResults, load_results, save_results
+from common.run.results import RunResults, load_results, save_results
 
 
 def _results(**kw):

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from common.skills import SkillSpec, _save, learn_skill
+from common.run.skills import SkillSpec, _save, learn_skill
 
 SPEC = SkillSpec("arm3", "reach", (0, 1), iterations=1, demos=2, T=20)
 LEARN = ("import sys; from pathlib import Path; from tests.test_skill_cache import SPEC; "
-         "from common.skills import learn_skill; "
+         "from common.run.skills import learn_skill; "
          "s = learn_skill(SPEC, Path(sys.argv[1])); print(float(s.X[0].sum()))")
 
 

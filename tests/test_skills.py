@@ -3,7 +3,7 @@ win ties), and a cached skill loads with the same choice."""
 
 import numpy as np
 
-from common.skills import SkillSpec, _BestDemos, learn_skill
+from common.run.skills import SkillSpec, _BestDemos, learn_skill
 from common.trajectory import Trajectory
 
 

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from common.threads import ONE_THREAD
+from common.run.threads import ONE_THREAD
 
 ENTRY_PACKAGES = ("common.evaluation", "common.trajopt", "services.source_agent",
                   "services.embedding_learner", "services.target_agent")
@@ -44,7 +44,7 @@ print(seen)
 """
 
 
-@pytest.mark.parametrize("module", ["common.trajopt.experiment"])
+@pytest.mark.parametrize("module", ["common.run.learn_skill"])
 def test_a_command_module_limits_threads_before_numpy_loads(module):
     env = {k: v for k, v in os.environ.items() if k not in ONE_THREAD}
     out = subprocess.run([sys.executable, "-c", WATCH_NUMPY, module], capture_output=True,

@@ -22,7 +22,7 @@ from common.embedding.maps import EnsembleMap
 from common.embedding.normalize import DEFAULT_STD_FLOOR, Normalizer
 from common.embedding.pairing import Pairing, dtw_repair, same_pairs, time_pairing
 from common.embedding.uma import UMAConfig, fit_uma
-from common.plugins import check_new_name
+from common.names import check_new_name
 
 METHODS = ("ifs", "random", "cca", "kcca-linear", "kcca-quad", "kcca-rbf", "uma", "direct",
            "none")

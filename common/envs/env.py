@@ -29,6 +29,7 @@ from common.costs import Cost
 from common.envs import objectives
 from common.envs.model import build_model, joint_dofs, place_task
 from common.envs.points import PointRecorder
+from common.envs.render import Camera
 from common.envs.robots import ROBOTS, RobotSpec
 from common.envs.state import JointState, TendonState
 from common.envs.tasks import PAIRS, TASKS, TEST_CONDITIONS, TRAIN_CONDITIONS, TaskSpec
@@ -84,7 +85,7 @@ class Env:
         self.data = mujoco.MjData(self.model)
         self._init_layout()
         self._markers = tuple(self._marker_positions(c) for c in range(self.n_conditions))
-        self._renderers: dict = {}
+        self._camera = Camera(self.model)
         self.reset(0)
 
     # -- layout -------------------------------------------------------------------------------
@@ -297,9 +298,7 @@ class Env:
 
     def render(self, width: int = 64, height: int = 64, camera: str = "top") -> np.ndarray:
         """``[height, width, 3]`` uint8 image of the current state (offscreen)."""
-        from common.envs.render import render_state
-
-        return render_state(self, width, height, camera)
+        return self._camera.render(self.data.qpos, self.data.qvel, width, height, camera)
 
 
 def make_env(robot: str, task: str, *, T: int = 100, dt: float = 0.05, substeps: int = 5,

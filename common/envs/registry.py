@@ -1,6 +1,6 @@
 """Adding robots and tasks: checked entries in :data:`ROBOTS`, :data:`TASKS` and :data:`PAIRS`.
 
-A plugin (``--plugins``, :mod:`common.plugins`) or a script calls these before it makes an
+A plugin (``--plugins``, :mod:`common.run.plugins`) or a script calls these before it makes an
 environment; every process of a run must register the same entries (the launcher passes a
 run's plugins to its services). docs/extending.md walks through an example.
 """
@@ -13,7 +13,7 @@ import assets
 from common.envs.model import tool_file
 from common.envs.robots import ROBOTS, RobotSpec
 from common.envs.tasks import PAIRS, TASKS, TEST_CONDITIONS, TRAIN_CONDITIONS, TaskSpec
-from common.plugins import check_new_name
+from common.names import check_new_name
 
 ACTUATIONS = ("torque", "tendon")
 

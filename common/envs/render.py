@@ -10,25 +10,31 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
-if TYPE_CHECKING:
-    from common.envs.env import Env
 
+class Camera:
+    """Renders a model's states offscreen, one ``mujoco.Renderer`` (and a scratch ``MjData``, so
+    an episode's own data is never touched) per image size, made on first use."""
 
-def render_state(env: Env, width: int, height: int, camera: str = "top") -> np.ndarray:
-    """``[height, width, 3]`` uint8 image of ``env``'s current state from ``camera``."""
-    key = (width, height)
-    if key not in env._renderers:
-        env._renderers[key] = (mujoco.Renderer(env.model, height, width), mujoco.MjData(env.model))
-    renderer, scratch = env._renderers[key]
-    scratch.qpos[:], scratch.qvel[:] = env.data.qpos, env.data.qvel
-    mujoco.mj_forward(env.model, scratch)
-    renderer.update_scene(scratch, camera=camera)
-    return renderer.render().copy()
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self._model = model
+        self._renderers: dict[tuple[int, int], tuple[mujoco.Renderer, mujoco.MjData]] = {}
+
+    def render(self, qpos: np.ndarray, qvel: np.ndarray, width: int, height: int,
+               camera: str = "top") -> np.ndarray:
+        """``[height, width, 3]`` uint8 image of the state (``qpos``, ``qvel``) from ``camera``."""
+        key = (width, height)
+        if key not in self._renderers:
+            self._renderers[key] = (mujoco.Renderer(self._model, height, width),
+                                    mujoco.MjData(self._model))
+        renderer, scratch = self._renderers[key]
+        scratch.qpos[:], scratch.qvel[:] = qpos, qvel
+        mujoco.mj_forward(self._model, scratch)
+        renderer.update_scene(scratch, camera=camera)
+        return renderer.render().copy()
 
 
 def strip(frames: Sequence[np.ndarray]) -> np.ndarray:

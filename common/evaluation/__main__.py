@@ -2,7 +2,7 @@
 
 import sys
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()   # before numpy/torch load: the committed sweeps ran with one thread
 

@@ -16,7 +16,7 @@ from common.evaluation.execute import run_sweep
 from common.evaluation.parallel import WORKER_FLAG, run_parallel, seed_groups
 from common.evaluation.plan import DEFAULT_SEEDS, SweepConfig, plan_runs
 from common.evaluation.report import write_report
-from common.experiment import (
+from common.run.experiment import (
     ALIGNMENTS,
     EXPERIMENT_CHOICES,
     EXPERIMENTS,

@@ -7,7 +7,7 @@ import platform
 import subprocess
 from pathlib import Path
 
-from common.versions import versions
+from common.run.versions import versions
 
 __all__ = ["git_revision", "machine", "machine_lines", "parse_machine_lines", "versions"]
 

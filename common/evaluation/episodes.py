@@ -5,9 +5,9 @@
 A sweep's run folder (``python -m common.evaluation``) holds ``config.json`` (the run's
 options), ``policies.npz`` (the target's final policies) and ``embedding.npz`` (f and g) but no
 views, to keep hundreds of runs small; this command makes them in each folder named, as
-``run_local.py`` does after a run (:func:`common.animation.save_views`). Committed folders do
-not hold their ``.npz`` files: run the sweep's command (it reuses its finished runs, but not
-their ``.npz`` files: those come only with a run made again) to have them.
+``run_local.py`` does after a run (:func:`common.run.views.animation.save_views`). Committed
+folders do not hold their ``.npz`` files: run the sweep's command (it reuses its finished runs,
+but not their ``.npz`` files: those come only with a run made again) to have them.
 """
 
 from __future__ import annotations
@@ -18,10 +18,10 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from common.animation import POLICIES_FILE, save_views
 from common.evaluation.execute import CONFIG_FILE, config_from_record
-from common.experiment import RunConfig
-from common.threads import limit_threads
+from common.run.experiment import RunConfig
+from common.run.threads import limit_threads
+from common.run.views.animation import POLICIES_FILE, save_views
 from common.trajopt.io import load_policies
 
 

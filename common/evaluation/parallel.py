@@ -4,7 +4,7 @@ Each worker is the same command on its share of the seeds (every run of one seed
 so a seed's skills are learned once), run without a report; the parent then collects every
 finished run and writes the one report. A run is deterministic for its seed whichever process
 makes it, so N changes the wall time, not a figure (``tests/evaluation/test_parallel.py``).
-Workers share the skill cache, whose entries are written whole (``common.skills``).
+Workers share the skill cache, whose entries are written whole (``common.run.skills``).
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from common.experiment import ALIGNMENTS, EXPERIMENTS, METHODS, NO_EMBEDDING, RunConfig
+from common.run.experiment import ALIGNMENTS, EXPERIMENTS, METHODS, NO_EMBEDDING, RunConfig
 
 DEFAULT_SEEDS = (0, 1, 2, 3, 4)
 

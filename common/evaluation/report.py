@@ -16,7 +16,6 @@ from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
 
-from common.animation import POLICIES_FILE
 from common.evaluation import environment
 from common.evaluation.execute import Outcome
 from common.evaluation.plan import PlannedRun, SweepConfig, curve_names
@@ -32,8 +31,9 @@ from common.evaluation.stats import (
     summarize,
 )
 from common.evaluation.strips import STRIP_METHODS, save_strips, strip_rows
-from common.experiment import NO_EMBEDDING, AlphaSchedule
-from common.results import RunResults, plot_curves
+from common.run.experiment import NO_EMBEDDING, AlphaSchedule
+from common.run.results import RunResults, plot_curves
+from common.run.views.animation import POLICIES_FILE
 
 PAPER = {   # the paper's §5 statements each report compares against
     "button": "near-perfect success in 7 iterations (ifs); CCA needs about 4x more experience "

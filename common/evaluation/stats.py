@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from common.results import RunResults
+from common.run.results import RunResults
 
 BOOTSTRAP_SEED = 20170424   # fixed: the report's intervals are reproducible
 BOOTSTRAP_DRAWS = 10_000

@@ -13,11 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from common.animation import episode_frames
 from common.envs.env import Env
 from common.envs.render import strip
-from common.experiment import RunConfig
-from common.results import pyplot, save_figure
+from common.run.experiment import RunConfig
+from common.run.results import pyplot, save_figure
+from common.run.views.animation import episode_frames
 from common.trajopt.algorithm import initial_policy
 from common.trajopt.io import load_policies
 from common.trajopt.policy import LinearGaussianPolicy

@@ -32,7 +32,7 @@ from common.evaluation.stats import (
     paired_auc_difference,
     summarize,
 )
-from common.results import RunResults, load_results, plot_curves
+from common.run.results import RunResults, load_results, plot_curves
 
 
 def load_settings(roots: Sequence[Path]) -> dict[str, dict[int, RunResults]]:

@@ -4,7 +4,7 @@ with a GMM prior, and the KL-constrained iLQG update (Levine & Abbeel 2014; the 
 Entry points: :func:`run_ilqg` (a pure function returning policies and per-iteration logs) and
 :class:`ILQG` (stepped one iteration at a time, costs swappable between iterations).
 
-The names below load on first use (:mod:`common.lazy`): ``python -m common.trajopt.experiment``
+The names below load on first use (:mod:`common.lazy`): ``python -m common.run.learn_skill``
 imports this package before it limits BLAS/OpenMP threads.
 """
 

@@ -1,7 +1,7 @@
 """The optimiser's settings for one robot × task: the defaults with the robot's PD gains and
 the task's own changes. Every known skill and every target is optimised with them, so this
-module is part of the skills' code hash (``common.skills.SKILL_CODE``); the command line of
-``common.trajopt.experiment`` is not.
+module is part of the skills' code hash (``common.run.skills.SKILL_CODE``); the command line of
+``common.run.learn_skill`` is not.
 """
 
 from __future__ import annotations

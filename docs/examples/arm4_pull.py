@@ -9,7 +9,7 @@ was tuned for it.
 """
 
 from common.envs import allow_pair
-from common.experiment import AlphaSchedule, ExperimentSpec, register_experiment
+from common.run.experiment import AlphaSchedule, ExperimentSpec, register_experiment
 
 allow_pair("arm4", "pull")   # arm4 may do pull: the task and the robot are the built-in ones
 register_experiment(ExperimentSpec(

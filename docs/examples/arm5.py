@@ -12,7 +12,7 @@ from pathlib import Path
 
 from common.envs import RobotSpec, register_robot
 from common.envs.registry import allow_pair
-from common.experiment import AlphaSchedule, ExperimentSpec, register_experiment
+from common.run.experiment import AlphaSchedule, ExperimentSpec, register_experiment
 
 register_robot(RobotSpec(
     name="arm5",

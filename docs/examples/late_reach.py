@@ -13,7 +13,7 @@ learn it without transfer too (docs/extending.md has the figures).
 
 from common.envs import register_task
 from common.envs.tasks import Placement, PointSuccess, PointTerm, TaskSpec
-from common.experiment import AlphaSchedule, ExperimentSpec, register_experiment
+from common.run.experiment import AlphaSchedule, ExperimentSpec, register_experiment
 
 LATE_REACH = TaskSpec(
     name="late_reach",

@@ -28,13 +28,13 @@ from pathlib import Path
 
 import numpy as np
 
-from common import wire
+from common.bus import wire
 from common.embedding import ProxyData, TrajKey
-from common.experiment import RunConfig
-from common.pipeline import learn_embedding, skill_spec
-from common.plugins import plugins_digest
-from common.skills import RUN_CODE, code_fingerprint
-from common.versions import RESULT_PACKAGES, package_versions
+from common.run.experiment import RunConfig
+from common.run.pipeline import learn_embedding, skill_spec
+from common.run.plugins import plugins_digest
+from common.run.fingerprint import RUN_CODE, code_fingerprint
+from common.run.versions import RESULT_PACKAGES, package_versions
 from services.messages import check_demo, layout, pairing_message, weights_message
 
 log = logging.getLogger(__name__)
@@ -43,7 +43,7 @@ Pair = tuple[str, str]
 
 def expected_count(cfg: RunConfig, robot: str) -> int:
     """How many proxy trajectories ``robot`` sends in this run: the demos of each proxy skill
-    (conditions × demos), as :func:`common.pipeline.proxy_skills` learns them."""
+    (conditions × demos), as :func:`common.run.pipeline.proxy_skills` learns them."""
     total = 0
     for task in cfg.proxy_tasks:
         spec = skill_spec(cfg, robot, task, layout(robot, task, cfg.T).train_conditions)
@@ -116,7 +116,8 @@ class TrajectoryStore:
             return {m.header.robot for m in self._by_id.values()}
 
     def trajectories(self, robot: str) -> dict[TrajKey, np.ndarray]:
-        """``robot``'s agent states keyed as :func:`common.pipeline.trajectory_keys` keys them."""
+        """``robot``'s agent states keyed as :func:`common.run.pipeline.trajectory_keys` keys
+        them."""
         with self._lock:
             return {TrajKey(m.task, m.condition, m.sample): m.states
                     for m in self._by_id.values() if m.header.robot == robot}
@@ -246,7 +247,7 @@ class LearnerCore:
                      or self.latest[p].digest != self.store.digest(p))]
 
     def fit(self, pair: Pair) -> Published:
-        """Fit the run's method on the pair's data (common.pipeline.learn_embedding), keep and
+        """Fit the run's method on the pair's data (common.run.pipeline.learn_embedding), keep and
         persist the result under a new version."""
         source, target = pair
         digest = self.store.digest(pair)

@@ -18,8 +18,8 @@ import logging
 import threading
 from pathlib import Path
 
-from common import wire
-from common.experiment import parse_run_args, run_config_from_args
+from common.bus import wire
+from common.run.experiment import parse_run_args, run_config_from_args
 from services.embedding_learner.core import LearnerCore, Pair, Published, expected_count
 from services.messages import placeholder_header
 from services.runtime import Service, run_service, service_parser

@@ -1,8 +1,8 @@
 import sys
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
-limit_threads()   # before numpy/torch load (see common.threads)
+limit_threads()   # before numpy/torch load (see common.run.threads)
 
 from services.source_agent.main import main  # noqa: E402
 

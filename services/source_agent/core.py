@@ -9,9 +9,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from common import wire
-from common.experiment import RunConfig
-from common.pipeline import proxy_skills, source_test_skill
+from common.bus import wire
+from common.run.experiment import RunConfig
+from common.run.pipeline import proxy_skills, source_test_skill
 from services.messages import proxy_messages, reference_messages
 
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import logging
 
-from common import wire
-from common.experiment import parse_run_args, run_config_from_args
+from common.bus import wire
+from common.run.experiment import parse_run_args, run_config_from_args
 from services.messages import placeholder_header
 from services.runtime import Service, Streamer, run_service, service_parser
 from services.source_agent.core import learn_source

@@ -5,7 +5,7 @@ demos, and give the optimiser its costs for each iteration.
     core.offer_weights(msg)     # True if applied (a newer version), False if not; ValueError
     core.add_demo(msg)          # True if new; ValueError if it does not fit the run
     if core.ready():            # first weights and every test demo are in
-        costs = core.costs(env, iteration)   # common.pipeline.TargetCosts with the newest f̄
+        costs = core.costs(env, iteration)   # common.run.pipeline.TargetCosts with the newest f̄
 
 Weights can change between iterations (a refit, a swapped learner); the feature targets f̄ are
 recomputed from the demos whenever a newer version has arrived.
@@ -19,12 +19,12 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from common import wire
+from common.bus import wire
 from common.costs import Cost
 from common.embedding import Embedding
 from common.envs.env import Env
-from common.experiment import RunConfig
-from common.pipeline import TargetCosts, demo_feature_targets
+from common.run.experiment import RunConfig
+from common.run.pipeline import TargetCosts, demo_feature_targets
 from services.messages import check_demo, embedding_from_message, layout
 
 log = logging.getLogger(__name__)
@@ -158,7 +158,7 @@ class TargetCore:
         return ", ".join(parts) or "nothing"
 
     def costs(self, env: Env, iteration: int) -> dict[int, Cost]:
-        """The costs of ``iteration`` (common.pipeline.TargetCosts, so an unchanged objective
+        """The costs of ``iteration`` (common.run.pipeline.TargetCosts, so an unchanged objective
         comes back as the same objects, as in-process) with the newest weights."""
         if self._target_costs is None:
             self._target_costs = TargetCosts(self.cfg, env)

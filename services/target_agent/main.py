@@ -9,8 +9,8 @@ ifs/<run>/latest/weights/<source>/<robot> at start, then ifs/<run>/weights/<sour
 only newer versions are applied). Once it holds its first weights and every test demo it runs
 the iLQG iterations, publishing Progress on ifs/<run>/progress/<robot> after each, then writes
 results.json, curve.png, the embedding it used last (embedding.npz, common.embedding.store),
-policies.npz, episodes.gif and tracking.png (common.animation) into --out, sends Results on
-ifs/<run>/results/<robot> and exits.
+policies.npz, episodes.gif and tracking.png (common.run.views.animation) into --out, sends
+Results on ifs/<run>/results/<robot> and exits.
 """
 
 from __future__ import annotations
@@ -25,14 +25,14 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
-from common import wire
-from common.animation import save_final_outputs
+from common.bus import wire
 from common.embedding import Embedding
 from common.embedding.store import EMBEDDING_FILE, load_embedding, save_embedding
 from common.envs.env import Env
-from common.experiment import RunConfig, parse_run_args, run_config_from_args
-from common.pipeline import proxy_skills, run_results
-from common.results import save_results
+from common.run.experiment import RunConfig, parse_run_args, run_config_from_args
+from common.run.pipeline import proxy_skills, run_results
+from common.run.results import save_results
+from common.run.views.animation import save_final_outputs
 from common.trajopt.algorithm import ILQG, ILQGConfig, IterationLog
 from common.trajopt.io import resume, save_checkpoint
 from services.messages import placeholder_header, proxy_messages
@@ -225,7 +225,8 @@ class Target:
     def finish(self, opt: ILQG, logs: list[IterationLog], started: float, command: str
                ) -> None:
         """Write results.json and curve.png, then the final policies, episodes.gif
-        (:mod:`common.animation`) and the embedding used last; send Results (re-sent a while
+        (:mod:`common.run.views.animation`) and the embedding used last; send Results (re-sent a
+        while
         until acked)."""
         env = self.cfg.make_env(self.service.robot, self.cfg.spec.test_task)
         results = run_results(self.cfg, env, logs, time.time() - started, command,

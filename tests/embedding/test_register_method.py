@@ -19,7 +19,7 @@ from common.embedding import (
     time_pairing,
 )
 from common.embedding.maps import LinearMap
-from common.experiment import METHOD_CHOICES, RunConfig
+from common.run.experiment import METHOD_CHOICES, RunConfig
 
 from .synthetic import D_S, two_view_data
 
@@ -83,7 +83,7 @@ def _kept_dims(data, pairing, config, seed, norms) -> FitResult:
 def test_a_method_registered_reading_cca_dim_gets_it_and_others_do_not(registered, data):
     from common.embedding import canonical_method_names
     from common.evaluation.execute import config_record
-    from common.pipeline import learn_embedding
+    from common.run.pipeline import learn_embedding
 
     register_method("kept-dims", _kept_dims, reads_cca_dim=True)
     try:

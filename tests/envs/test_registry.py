@@ -11,14 +11,14 @@ import pytest
 import assets
 from common.envs import PAIRS, ROBOTS, TASKS, make_env, register_robot, register_task
 from common.envs.tasks import Placement, PointSuccess, PointTerm, TaskSpec
-from common.experiment import (
+from common.run.experiment import (
     EXPERIMENTS,
     AlphaSchedule,
     ExperimentSpec,
     RunConfig,
     register_experiment,
 )
-from common.skills import SkillSpec
+from common.run.skills import SkillSpec
 
 TAP = TaskSpec("tap", "reach.xml", None, (), ("ee",),
                tuple(Placement(a, 0.6) for a in (-40, -15, 15, 40, -30, 0, 30, -50)),

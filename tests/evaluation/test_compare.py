@@ -8,7 +8,7 @@ import numpy as np
 
 from common.evaluation.compare import compare_reports, cpu_difference, main, recorded_cpu
 from common.evaluation.environment import machine, machine_lines, parse_machine_lines
-from common.results import RunResults, save_results
+from common.run.results import RunResults, save_results
 
 CURVES = {0: [0.0, 0.2, 0.5, 0.7, 0.9, 0.9, 1.0, 1.0, 0.95, 1.0],
           1: [0.0, 0.0, 0.3, 0.6, 0.8, 1.0, 0.9, 1.0, 1.0, 1.0],

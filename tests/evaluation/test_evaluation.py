@@ -23,8 +23,8 @@ from common.evaluation import (
 )
 from common.evaluation.cli import main
 from common.evaluation.stats import paired_auc_difference
-from common.experiment import EXPERIMENTS, METHODS
-from common.results import RunResults
+from common.run.experiment import EXPERIMENTS, METHODS
+from common.run.results import RunResults
 
 TINY = ["--experiment", "pull", "--methods", "ifs", "none", "--alignments", "time",
         "--seeds", "0", "1", "--iterations", "2", "--T", "20", "--samples", "2",
@@ -135,7 +135,7 @@ def test_per_seed_table_reads_each_seed_at_the_bar_iteration():
 
 def test_schedule_in_words_counts_iterations_from_one():
     from common.evaluation.report import describe_schedule
-    from common.experiment import AlphaSchedule
+    from common.run.experiment import AlphaSchedule
 
     assert describe_schedule(AlphaSchedule(1.0)) == "α = 1 throughout"
     # at(12) is the 13th iteration, the first with the late weight
@@ -197,9 +197,9 @@ def test_a_run_record_gives_back_its_configuration(report):
 def test_episodes_command_renders_a_sweep_runs_gif(report, tmp_path, capsys):
     from PIL import Image
 
-    from common.animation import BORDER, GIF_FILE, TILE
     from common.evaluation.episodes import main as episodes
-    from common.tracking import TRACKING_FILE
+    from common.run.views.animation import BORDER, GIF_FILE, TILE
+    from common.run.views.tracking import TRACKING_FILE
 
     out, args = report
     run = tmp_path / "ifs-time-seed0"

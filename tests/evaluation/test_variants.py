@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from common.evaluation.variants import load_settings, main, select_seeds, variants_table
-from common.results import RunResults, save_results
+from common.run.results import RunResults, save_results
 
 
 def _write(root: Path, name: str, seed: int, curve: list[float]) -> None:

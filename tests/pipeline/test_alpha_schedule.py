@@ -4,7 +4,7 @@ import argparse
 
 import pytest
 
-from common.experiment import (
+from common.run.experiment import (
     EXPERIMENTS,
     AlphaSchedule,
     RunConfig,

@@ -9,8 +9,8 @@ import pytest
 from common.embedding.data import ProxyData, TrajKey
 from common.evaluation.cli import parse_args, sweep_from_args
 from common.evaluation.execute import config_record
-from common.experiment import CANONICAL_METHODS, RunConfig, add_run_args, run_config_from_args
-from common.pipeline import embedding_config, learn_embedding
+from common.run.experiment import CANONICAL_METHODS, RunConfig, add_run_args, run_config_from_args
+from common.run.pipeline import embedding_config, learn_embedding
 from services.embedding_learner.core import fit_tag
 
 

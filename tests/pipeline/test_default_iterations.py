@@ -3,7 +3,7 @@
 
 from common.evaluation.cli import parse_args as sweep_args
 from common.evaluation.cli import sweep_from_args
-from common.experiment import EXPERIMENTS, run_config_from_args
+from common.run.experiment import EXPERIMENTS, run_config_from_args
 from run_local import parse_args
 
 

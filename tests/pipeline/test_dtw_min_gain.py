@@ -7,7 +7,7 @@ import pytest
 
 from common.evaluation.cli import parse_args, sweep_from_args
 from common.evaluation.execute import config_record
-from common.experiment import RunConfig, add_run_args, run_config_from_args
+from common.run.experiment import RunConfig, add_run_args, run_config_from_args
 from services.embedding_learner.core import fit_tag
 
 

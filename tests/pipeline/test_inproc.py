@@ -8,9 +8,9 @@ import pytest
 
 from common.embedding import mean_step_offset
 from common.embedding.store import EMBEDDING_FILE, load_embedding
-from common.experiment import METHODS, RunConfig
-from common.inproc import run_inproc
-from common.pipeline import learn_embedding, proxy_data, proxy_skills
+from common.run.experiment import METHODS, RunConfig
+from common.run.inproc import run_inproc
+from common.run.pipeline import learn_embedding, proxy_data, proxy_skills
 
 TINY = dict(experiment="pull", T=20, samples=2, skill_iterations=1, iterations=1,
             embedding_epochs=2, dtw_rounds=1)
@@ -81,7 +81,7 @@ def test_unit_transfer_scale_divides_by_the_feature_spread(cache, tmp_path):
     """With transfer_scale=unit the transfer term is the raw one over the spread of f̄."""
     import numpy as np
 
-    from common.pipeline import (
+    from common.run.pipeline import (
         all_feature_targets,
         feature_spread,
         source_test_skill,
@@ -106,7 +106,7 @@ def test_unit_transfer_scale_divides_by_the_feature_spread(cache, tmp_path):
 def test_costs_without_transfer_stay_the_same_objects_across_the_alpha_decay(method, tmp_path):
     """α's decay must not hand shaped or sparse-only targets new cost objects (the optimiser
     would skip a step adaptation at the decay for an objective that did not change)."""
-    from common.pipeline import TargetCosts
+    from common.run.pipeline import TargetCosts
 
     cfg = RunConfig(experiment="pull", method=method, out=tmp_path, cache=tmp_path)
     schedule = cfg.alpha_schedule

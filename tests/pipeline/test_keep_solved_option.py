@@ -10,9 +10,9 @@ import pytest
 from common.envs import make_env
 from common.evaluation.cli import parse_args, sweep_from_args
 from common.evaluation.execute import config_record
-from common.experiment import RunConfig, add_run_args, run_config_from_args
-from common.inproc import run_inproc
-from common.pipeline import run_results
+from common.run.experiment import RunConfig, add_run_args, run_config_from_args
+from common.run.inproc import run_inproc
+from common.run.pipeline import run_results
 from common.trajopt.defaults import config_for
 
 
@@ -77,7 +77,7 @@ def test_a_sweeps_report_counts_the_reversions(tmp_path):
 
 def test_the_reversion_count_adds_up_over_runs():
     from common.evaluation.report import _kept_solved_line
-    from common.results import RunResults
+    from common.run.results import RunResults
 
     def run(kept):
         return RunResults("pull", "ifs", "time", 0, [0.0], 20, 1.0, extra={"kept_solved": kept})

@@ -4,8 +4,8 @@ sweep records (so that runs with another count are not reused)."""
 import pytest
 
 from common.evaluation.execute import config_record
-from common.experiment import RunConfig
-from common.pipeline import embedding_config
+from common.run.experiment import RunConfig
+from common.run.pipeline import embedding_config
 
 
 def test_the_experiments_defaults_and_the_option():

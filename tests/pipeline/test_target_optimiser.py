@@ -4,7 +4,7 @@ robot's defaults; the known skills keep the defaults."""
 import pytest
 
 from common.envs import make_env
-from common.experiment import EXPERIMENTS, RunConfig
+from common.run.experiment import EXPERIMENTS, RunConfig
 from common.trajopt.defaults import config_for
 
 
@@ -22,4 +22,4 @@ def test_button_steps_twice_as_far_and_skills_keep_the_default():
     env = make_env("arm4", "button")
     assert RunConfig(experiment="button").ilqg(env).kl_step == 2.0
     assert RunConfig(experiment="pull").ilqg(make_env("tendon3", "pull")).kl_step == 1.0
-    assert config_for(env).kl_step == 1.0  # the known skills' optimiser (common.skills)
+    assert config_for(env).kl_step == 1.0  # the known skills' optimiser (common.run.skills)

@@ -8,8 +8,8 @@ import pytest
 
 from common.embedding.normalize import DEFAULT_STD_FLOOR, Normalizer
 from common.evaluation.execute import config_record
-from common.experiment import RunConfig, add_run_args, run_config_from_args
-from common.pipeline import embedding_config
+from common.run.experiment import RunConfig, add_run_args, run_config_from_args
+from common.run.pipeline import embedding_config
 from services.embedding_learner.core import fit_tag
 
 

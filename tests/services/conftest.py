@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from common.experiment import RunConfig
-from common.pipeline import proxy_skills, source_test_skill
-from common.skills import Skill
+from common.run.experiment import RunConfig
+from common.run.pipeline import proxy_skills, source_test_skill
+from common.run.skills import Skill
 from services.launcher import run_config_argv
 from tests.transport._procs import Child, loopback_endpoint
 

@@ -11,13 +11,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from common import wire
+from common.bus import AliveEvent, wire
 from common.embedding import TrajKey
-from common.experiment import RunConfig, add_run_args, run_config_from_args
-from common.pipeline import all_feature_targets, learn_embedding, proxy_data
-from common.skills import RUN_CODE, code_fingerprint
+from common.run.experiment import RunConfig, add_run_args, run_config_from_args
+from common.run.pipeline import all_feature_targets, learn_embedding, proxy_data
+from common.run.fingerprint import RUN_CODE, code_fingerprint
 from common.trajopt.algorithm import ILQG
-from common.transport import AliveEvent
 from services.embedding_learner.core import (
     LearnerCore,
     TrajectoryStore,

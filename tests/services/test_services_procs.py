@@ -14,14 +14,13 @@ import msgpack
 import numpy as np
 import pytest
 
-from common import wire
-from common.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
+from common.bus import Bus, ZenohSettings, wire
 from common.embedding.store import EMBEDDING_FILE, load_embedding
-from common.inproc import run_inproc
-from common.results import load_results
-from common.tracking import TRACKING_FILE
+from common.run.inproc import run_inproc
+from common.run.results import load_results
+from common.run.views.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
+from common.run.views.tracking import TRACKING_FILE
 from common.trajopt.io import load_policies
-from common.transport import Bus, ZenohSettings
 from services.embedding_learner.core import LearnerCore
 from services.launcher import run_config_argv
 from services.messages import placeholder_header

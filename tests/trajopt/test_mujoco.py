@@ -17,7 +17,7 @@ def test_arm3_reach_cost_decreases():
 
 
 def test_experiment_cli_writes_results(tmp_path):
-    from common.trajopt.experiment import iterations_to, main
+    from common.run.learn_skill import iterations_to, main
 
     assert iterations_to([0.0, 0.5, 0.95, 1.0], 0.9) == 3 and iterations_to([0.2], 0.9) is None
     main(["--robot", "arm3", "--task", "reach", "--iterations", "2", "--seeds", "0", "--T", "20",
@@ -32,7 +32,7 @@ def test_experiment_cli_writes_results(tmp_path):
 
 
 def test_experiment_cli_sets_the_optimiser_options():
-    from common.trajopt.experiment import parse_args
+    from common.run.learn_skill import parse_args
 
     ns = parse_args(["--robot", "arm3", "--task", "reach", "--out", "x", "--reject-worse",
                      "--keep-solved-from", "8"])

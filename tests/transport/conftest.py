@@ -7,7 +7,7 @@ from collections.abc import Callable, Iterator
 import pytest
 from _procs import Child, loopback_endpoint
 
-from common.transport import Bus, ZenohSettings
+from common.bus import Bus, ZenohSettings
 
 
 @pytest.fixture(scope="session")

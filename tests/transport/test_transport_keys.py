@@ -7,7 +7,7 @@ import time
 import pytest
 import zenoh
 
-from common.transport import (
+from common.bus import (
     ANY,
     Keys,
     Presence,

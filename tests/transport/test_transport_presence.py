@@ -7,11 +7,11 @@ import time
 import numpy as np
 from _procs import Child
 
-from common import wire
+from common.bus import wire
 
 ALIVE_CHILD = """
     import sys
-    from common.transport import Bus, ZenohSettings
+    from common.bus import Bus, ZenohSettings
 
     with Bus.open(ZenohSettings(mode="client", connect=(sys.argv[1],)), sys.argv[2]) as bus:
         bus.declare_alive("source-agent", "3link")
@@ -21,8 +21,8 @@ ALIVE_CHILD = """
 
 LATE_QUERIER = """
     import sys
-    from common import wire
-    from common.transport import Bus, ZenohSettings
+    from common.bus import wire
+    from common.bus import Bus, ZenohSettings
 
     with Bus.open(ZenohSettings(mode="client", connect=(sys.argv[1],)), sys.argv[2]) as bus:
         key = bus.keys.latest_weights("3link", "4link")

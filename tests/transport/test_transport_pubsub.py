@@ -7,15 +7,15 @@ import threading
 import numpy as np
 from _procs import Child
 
-from common import wire
+from common.bus import wire
 
 N_BEFORE, N_AFTER = 250, 250
 
 PUBLISHER = """
     import sys
     import numpy as np
-    from common import wire
-    from common.transport import Bus, ZenohSettings
+    from common.bus import wire
+    from common.bus import Bus, ZenohSettings
 
     endpoint, run_id = sys.argv[1], sys.argv[2]
     n_before, n_after = int(sys.argv[3]), int(sys.argv[4])

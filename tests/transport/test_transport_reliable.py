@@ -6,8 +6,7 @@ from collections import Counter
 
 import numpy as np
 
-from common import wire
-from common.transport import ReliableSender
+from common.bus import ReliableSender, wire
 
 PLACEHOLDER = wire.Header("placeholder", "tool", "x", 0)  # send() restamps the header
 

@@ -4,7 +4,7 @@ import signal
 
 from _procs import Child, loopback_endpoint
 
-from common.transport import Bus, ZenohSettings
+from common.bus import Bus, ZenohSettings
 
 
 def test_router_routes_a_client_and_stops_on_sigterm(run_id: str) -> None:

@@ -1,4 +1,4 @@
-"""common.wire: every kind round-trips, every malformed input raises WireError saying why."""
+"""common.bus.wire: every kind round-trips, every malformed input raises WireError saying why."""
 
 import pickle
 from collections.abc import Callable
@@ -8,8 +8,8 @@ import msgpack
 import numpy as np
 import pytest
 
-from common import wire
-from common.wire import (
+from common.bus import wire
+from common.bus.wire import (
     Ack,
     EmbeddingWeights,
     Header,

@@ -19,6 +19,8 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from types import ModuleType
 
+from common.run.fingerprint import code_digest
+
 _LOADED: dict[str, ModuleType] = {}
 
 PLUGINS_HELP = ("Python modules (names, or paths of .py files) imported before anything else, "
@@ -30,16 +32,6 @@ def add_plugin_args(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -
     """``--plugins``, as every command takes it (read first by :func:`plugins_in_argv`)."""
     parser.add_argument("--plugins", nargs="+", default=(), metavar="MODULE_OR_FILE",
                         help=PLUGINS_HELP)
-
-
-def check_new_name(what: str, name: str, taken: Iterable[str], also: str = "_") -> None:
-    """The rule every registry keeps: a new ``what``'s name is letters, digits and the
-    characters of ``also``, and not ``taken`` already (ValueError saying which is broken)."""
-    if not name or not name.translate({ord(c): None for c in also}).isalnum():
-        allowed = "letters, digits" + "".join(f", {c}" for c in also)
-        raise ValueError(f"a {what} name is {allowed}, got {name!r}")
-    if name in taken:
-        raise ValueError(f"a {what} named {name!r} is registered already")
 
 
 def load_plugins(names: Iterable[str]) -> list[ModuleType]:
@@ -60,7 +52,6 @@ def plugins_in_argv(argv: Sequence[str] | None = None) -> list[str]:
 def plugins_digest(names: Iterable[str]) -> str | None:
     """A hash of the plugins' source (what of it can change a result: ``code_digest``), so a
     run made with an edited plugin is not taken for one made before; None without plugins."""
-    from common.skills import code_digest  # here: common.skills imports what imports this
 
     names = list(names)
     if not names:

@@ -17,7 +17,8 @@ from common.embedding import METHODS as EMBEDDING_METHODS
 from common.embedding.normalize import check_velocity_weight
 from common.embedding.pairing import check_min_gain
 from common.envs import PAIRS, ROBOTS, Env, make_env
-from common.plugins import add_plugin_args, check_new_name, load_plugins, plugins_in_argv
+from common.names import check_new_name
+from common.run.plugins import add_plugin_args, load_plugins, plugins_in_argv
 from common.trajopt.algorithm import ILQGConfig, check_keep_solved_from
 from common.trajopt.defaults import config_for
 

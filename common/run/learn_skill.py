@@ -1,7 +1,7 @@
 """Run iLQG on one robot × task over several seeds and write the logs, a success curve and the
 final policies.
 
-    python -m common.trajopt.experiment --robot arm3 --task reach --cost shaped \\
+    python -m common.run.learn_skill --robot arm3 --task reach --cost shaped \\
         --iterations 15 --seeds 0 1 2 --out runs/trajopt/arm3_reach
 
 Writes ``DIR/results.json`` (config, per-seed iteration logs, iterations to 90 % success, final
@@ -12,8 +12,8 @@ held-out conditions (``env.test_conditions``) unless ``--conditions train``.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # before numpy loads: one BLAS/OpenMP thread (see common.threads)
-    from common.threads import limit_threads
+if __name__ == "__main__":  # before numpy loads: one BLAS/OpenMP thread (see common.run.threads)
+    from common.run.threads import limit_threads
 
     limit_threads()
 
@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from common.plugins import add_plugin_args, load_plugins
+from common.run.plugins import add_plugin_args, load_plugins
 from common.trajopt.algorithm import ILQGConfig, IterationLog, run_ilqg
 from common.trajopt.defaults import config_for
 from common.trajopt.io import save_policies
@@ -53,7 +53,7 @@ def summarise(logs: list[IterationLog]) -> dict:
 def run(args: argparse.Namespace) -> dict:
     """All seeds of one experiment; returns the results payload (also written to disk)."""
     from common.envs import make_env
-    from common.results import plot_curves
+    from common.run.results import plot_curves
 
     env = make_env(args.robot, args.task, T=args.T)
     overrides = {f.name: getattr(args, f.name) for f in fields(ILQGConfig)
@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> dict:
                                "logs": [asdict(log) for log in res.logs]}
     payload = {"version": RESULTS_VERSION, "robot": args.robot, "task": args.task,
                "cost": args.cost, "conditions": list(conditions), "seeds": args.seeds,
-               "command": "python -m common.trajopt.experiment " + shlex.join(sys.argv[1:]),
+               "command": "python -m common.run.learn_skill " + shlex.join(sys.argv[1:]),
                "config": asdict(config), "per_seed": per_seed}
     (out / "results.json").write_text(json.dumps(payload, indent=1, default=float) + "\n")
     plot_curves({f"seed {s}": per_seed[str(s)]["success"] for s in args.seeds},

@@ -10,10 +10,10 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from common import inproc, pipeline
 from common.embedding.factory import EmbeddingConfig
-from common.experiment import RunConfig, add_run_args, parse_run_args, run_config_from_args
-from common.results import RunResults
+from common.run import inproc, pipeline
+from common.run.experiment import RunConfig, add_run_args, parse_run_args, run_config_from_args
+from common.run.results import RunResults
 
 _ROOT = Path(__file__).resolve().parent.parent
 
@@ -33,7 +33,7 @@ def run_script(cfg: RunConfig, script: str | Path) -> RunResults:
 
 def patch_embedding_config(change: Callable[[EmbeddingConfig], EmbeddingConfig]) -> None:
     """Make this process's runs fit their method with ``change(c)`` of the settings ``c`` the
-    product would give it (:func:`common.pipeline.embedding_config`)."""
+    product would give it (:func:`common.run.pipeline.embedding_config`)."""
     product = pipeline.embedding_config
 
     def embedding_config(cfg: RunConfig) -> EmbeddingConfig:

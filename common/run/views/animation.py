@@ -22,10 +22,10 @@ import numpy as np
 
 from common.embedding.store import EMBEDDING_FILE, load_embedding
 from common.envs.env import Env
-from common.experiment import RunConfig
-from common.pipeline import skill_spec
-from common.skills import Skill, learn_skill
-from common.tracking import TRACKING_FILE, save_tracking_plot
+from common.run.experiment import RunConfig
+from common.run.pipeline import skill_spec
+from common.run.skills import Skill, learn_skill
+from common.run.views.tracking import TRACKING_FILE, save_tracking_plot
 from common.trajopt.algorithm import ILQG, IterationLog, initial_policy
 from common.trajopt.io import save_policies
 from common.trajopt.policy import LinearGaussianPolicy
@@ -109,7 +109,7 @@ def cached_source_skill(cfg: RunConfig) -> Skill | None:
     env = cfg.make_env(spec.source_robot, spec.test_task)
     skill_of = skill_spec(cfg, spec.source_robot, spec.test_task, env.test_conditions)
     if not (Path(cfg.cache) / skill_of.entry_name() / "policies.npz").is_file():
-        return None   # common.skills writes an entry's policies.npz last: none, or partial
+        return None   # common.run.skills writes an entry's policies.npz last: none, or partial
     try:
         return learn_skill(skill_of, cfg.cache)       # a complete entry: loaded, not learned
     except (OSError, ValueError, KeyError, zipfile.BadZipFile):   # unreadable
@@ -185,8 +185,8 @@ def _curve(cfg: RunConfig) -> str:
 
 def save_tracking(cfg: RunConfig, scene: Scene, policies: Mapping[int, LinearGaussianPolicy],
                   path: Path) -> Path | None:
-    """``tracking.png`` (:mod:`common.tracking`) of a run whose folder holds its f and g and
-    whose skill cache holds the source's test skill; None (nothing written) otherwise."""
+    """``tracking.png`` (:mod:`common.run.views.tracking`) of a run whose folder holds its f and
+    g and whose skill cache holds the source's test skill; None (nothing written) otherwise."""
     out = Path(cfg.out)
     if scene.source is None or not (out / EMBEDDING_FILE).is_file():
         return None
@@ -255,7 +255,7 @@ def save_final_outputs(cfg: RunConfig, policies: Mapping[int, LinearGaussianPoli
 
 def final_outputs_hook(cfg: RunConfig, gif: bool = True, say: Callable[[str], None] = print
                        ) -> Callable[[ILQG, IterationLog], None]:
-    """An ``on_iteration`` hook (:func:`common.inproc.run_inproc`) that calls
+    """An ``on_iteration`` hook (:func:`common.run.inproc.run_inproc`) that calls
     :func:`save_final_outputs` after the run's last iteration (``say``: a GIF not written)."""
     def hook(opt: ILQG, _log: IterationLog) -> None:
         if opt.iteration == cfg.iterations:

@@ -19,8 +19,8 @@ import numpy as np
 from common.embedding import Embedding
 from common.embedding.diagnostics import alignment_report, feature_spread, ridge_probe
 from common.envs import make_env
-from common.pipeline import agent_states
-from common.skills import Skill, heldout_rollouts
+from common.run.pipeline import agent_states
+from common.run.skills import Skill, heldout_rollouts
 from common.trajectory import Trajectory
 
 

@@ -17,9 +17,9 @@ import numpy as np
 
 from common.embedding import Embedding
 from common.envs.env import Env
-from common.pipeline import feature_targets
-from common.results import pyplot, save_figure
-from common.skills import Skill
+from common.run.pipeline import feature_targets
+from common.run.results import pyplot, save_figure
+from common.run.skills import Skill
 from common.trajopt.policy import LinearGaussianPolicy
 
 TRACKING_FILE = "tracking.png"

@@ -1,6 +1,6 @@
 """One whole transfer experiment in one process (``python run_local.py --inproc``).
 
-The same steps the services run (see :mod:`common.pipeline`), called in order: proxy skills of
+The same steps the services run (see :mod:`common.run.pipeline`), called in order: proxy skills of
 both robots and the source's test skill (cached on disk), the embedding, then the target's
 iterations on the test task with the transfer cost. Writes ``results.json`` and ``curve.png``,
 and the learned f and g (``embedding.npz``, :mod:`common.embedding.store`).
@@ -14,9 +14,8 @@ from collections.abc import Callable
 
 from common.embedding import mean_step_offset
 from common.embedding.store import EMBEDDING_FILE, save_embedding
-from common.embedding_quality import embedding_quality
-from common.experiment import RunConfig
-from common.pipeline import (
+from common.run.experiment import RunConfig
+from common.run.pipeline import (
     TargetCosts,
     all_feature_targets,
     learn_embedding,
@@ -25,7 +24,8 @@ from common.pipeline import (
     run_results,
     source_test_skill,
 )
-from common.results import RunResults, save_results
+from common.run.results import RunResults, save_results
+from common.run.views.embedding_quality import embedding_quality
 from common.trajopt.algorithm import ILQG, IterationLog
 
 

@@ -33,9 +33,9 @@ from common.embedding import (
 )
 from common.envs import make_env
 from common.envs.env import Env
-from common.experiment import RunConfig
-from common.results import RunResults
-from common.skills import Skill, SkillSpec, learn_skill
+from common.run.experiment import RunConfig
+from common.run.results import RunResults
+from common.run.skills import Skill, SkillSpec, learn_skill
 from common.trajopt.algorithm import IterationLog
 
 log = logging.getLogger(__name__)

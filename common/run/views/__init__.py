@@ -1,0 +1,1 @@
+"""What a finished run shows: the episodes GIF, the tracking plot, the embedding's quality."""
