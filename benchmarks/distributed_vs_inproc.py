@@ -32,8 +32,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from common import wire  # noqa: E402
-from common.bus import Bus, ZenohSettings  # noqa: E402
+from common.bus import (  # noqa: E402
+    Bus,
+    ZenohSettings,
+    wire,  # noqa: E402
+)
 from common.run.results import load_results, plot_curves  # noqa: E402
 
 QUICK = ["--T", "50", "--samples", "3", "--skill-iterations", "3", "--iterations", "4",

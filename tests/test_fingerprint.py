@@ -68,7 +68,6 @@ def test_the_run_fingerprint_covers_more_than_the_skill_one():
 
 
 def test_a_skill_learned_under_another_mujoco_is_another_cache_entry(monkeypatch):
-    from common.run import skills
 
     spec = skills.SkillSpec("arm3", "reach", (0, 1))
     key = spec.key()

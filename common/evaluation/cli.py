@@ -18,18 +18,15 @@ from common.evaluation.plan import DEFAULT_SEEDS, SweepConfig, plan_runs
 from common.evaluation.report import write_report
 from common.run.experiment import (
     ALIGNMENTS,
+    EMBEDDING_OPTIONS,
     EXPERIMENT_CHOICES,
-    EXPERIMENTS,
     METHOD_CHOICES,
     METHODS,
     SIZE_OPTIONS,
+    TARGET_OPTIONS,
     RunConfig,
-    _field_help,
-    add_embedding_args,
-    add_iterations_arg,
+    add_options,
     add_plugin_args,
-    add_size_args,
-    add_target_args,
     parse_run_args,
 )
 
@@ -38,7 +35,6 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="python -m common.evaluation",
                                 description="Run (or resume) one experiment's sweep of "
                                             "methods × alignments × seeds, then its report.")
-    h, d = _field_help(), RunConfig()
     what = p.add_argument_group("what to run")
     what.add_argument("--experiment", choices=EXPERIMENT_CHOICES, required=True)
     what.add_argument("--methods", nargs="+", choices=METHOD_CHOICES, default=list(METHODS),
@@ -48,15 +44,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                       help="also train ifs on each single proxy task (button)")
     what.add_argument("--seeds", nargs="+", type=int, default=list(DEFAULT_SEEDS), metavar="N",
                       help=f"default {' '.join(map(str, DEFAULT_SEEDS))}")
-    add_iterations_arg(what, "target iterations of every run")
-    add_size_args(p.add_argument_group("sizes"))
-    add_target_args(p.add_argument_group("the target: transfer weight and optimiser"))
-    add_embedding_args(p.add_argument_group("the embedding"))
+    add_options(what, RunConfig, ("iterations",))
+    add_options(p.add_argument_group("sizes"), RunConfig, SIZE_OPTIONS)
+    add_options(p.add_argument_group("the target: transfer weight and optimiser"), RunConfig,
+                TARGET_OPTIONS)
+    add_options(p.add_argument_group("the embedding"), RunConfig, EMBEDDING_OPTIONS)
     files = p.add_argument_group("plugins, files and reporting")
     add_plugin_args(files)
     files.add_argument("--out", type=Path, default=None, metavar="DIR",
                        help="report folder (default docs/results/<experiment>)")
-    files.add_argument("--cache", type=Path, default=d.cache, metavar="DIR", help=h["cache"])
+    add_options(files, RunConfig, ("cache",))
     files.add_argument("--report-only", action="store_true",
                        help="run nothing: report the finished runs of this same sweep")
     files.add_argument("--jobs", type=int, default=1, metavar="N",
@@ -69,8 +66,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def sweep_from_args(ns: argparse.Namespace) -> SweepConfig:
     """The sweep the parsed options describe."""
     sizes = {name: getattr(ns, name) for name in SIZE_OPTIONS}
-    iterations = ns.iterations or EXPERIMENTS[ns.experiment].iterations
-    base = RunConfig(experiment=ns.experiment, iterations=iterations, alpha=ns.alpha,
+    base = RunConfig(experiment=ns.experiment, iterations=ns.iterations, alpha=ns.alpha,
                      late_alpha=ns.late_alpha, decay_from=ns.decay_from,
                      transfer_scale=ns.transfer_scale, dtw_band=ns.dtw_band,
                      dtw_min_gain=ns.dtw_min_gain,

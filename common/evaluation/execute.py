@@ -21,10 +21,10 @@ from common.embedding.store import EMBEDDING_FILE
 from common.evaluation import environment
 from common.evaluation.plan import PlannedRun
 from common.run.experiment import RunConfig
+from common.run.fingerprint import RUN_CODE, code_fingerprint
 from common.run.inproc import run_inproc
 from common.run.plugins import load_plugins, plugins_digest
 from common.run.results import RunResults, load_results
-from common.run.fingerprint import RUN_CODE, code_fingerprint
 from common.run.versions import RESULT_PACKAGES, package_versions
 from common.run.views.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
 from common.run.views.tracking import TRACKING_FILE

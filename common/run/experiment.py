@@ -18,7 +18,8 @@ from common.embedding.normalize import check_velocity_weight
 from common.embedding.pairing import check_min_gain
 from common.envs import PAIRS, ROBOTS, Env, make_env
 from common.names import check_new_name
-from common.run.plugins import add_plugin_args, load_plugins, plugins_in_argv
+from common.run.options import Options, add_options, option
+from common.run.plugins import PLUGINS_HELP, add_plugin_args, load_plugins, plugins_in_argv
 from common.trajopt.algorithm import ILQGConfig, check_keep_solved_from
 from common.trajopt.defaults import config_for
 
@@ -128,90 +129,95 @@ def register_experiment(spec: ExperimentSpec) -> None:
     EXPERIMENTS[spec.name] = spec
 
 
+def _band(text: str) -> int | None:
+    if text.lower() == "none":
+        return None
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError("the DTW band must be >= 0 or none")
+    return value
+
+
 @dataclass(frozen=True)
 class RunConfig:
-    """One transfer run (the fields' docs are the command line's ``--help``).
+    """One transfer run; each field is also a command-line option (:mod:`common.run.options`),
+    its help declared here once."""
 
-    Attributes:
-        experiment: which experiment (button: arm3 → arm4; pull: arm3 → tendon3).
-        method: transfer method: ifs is the paper's; none learns from the sparse cost alone;
-            shaped trains the target on the shaped cost (an upper bound).
-        alignment: pairing of proxy states: time (same step) or dtw (EM with dynamic time
-            warping in the learned feature space).
-        proxies: proxy tasks whose pairs train the embedding (default: the experiment's).
-        seed: seed of every random draw of the run.
-        iterations: target iterations on the test task.
-        skill_iterations: iLQG iterations of every known skill (proxies, source test skill).
-        samples: target episodes per condition per iteration.
-        T: steps per episode (dt = 0.05 s each).
-        alpha: transfer weight α; given alone, constant (default: the experiment's schedule).
-        late_alpha: α from iteration decay_from on (default: the experiment's; none if alpha
-            is given).
-        decay_from: the 0-based target iteration where α becomes late_alpha (default: the
-            experiment's).
-        transfer_scale: unit divides the transfer cost by the spread of the source's feature
-            targets (their total variance over steps and conditions), so that alpha means the
-            same for every method whatever the scale of its feature space; raw uses alpha as is.
-        dtw_rounds: DTW re-pairing rounds when alignment is dtw, each followed by a refit of
-            the method from scratch on the new pairs (every method alike:
-            common.embedding.fit_embedding_em).
-        dtw_band: half-width in steps of the Sakoe-Chiba band that keeps the DTW re-pairing
-            near the diagonal (none: unconstrained).
-        dtw_min_gain: a trajectory pair keeps its alignment unless DTW's re-pairing lowers its
-            summed feature distance by more than this fraction, in [0, 1), and a re-pairing
-            that changes nothing ends the DTW rounds (0: DTW's always; 0.1 was chosen on
-            tuning seeds: docs/results/dtw-min-gain).
-        embedding_epochs: training epochs of the learned embedding (ifs, direct).
-        embedding_members: fits of the method (seeds seed + 1000·k) whose mean transfer cost
-            guides the target, an ensemble (default: the experiment's).
-        velocity_weight: scale, in (0, 1], of the velocity half of each agent state relative to
-            the positions' after the embedding's per-dimension normalisation (default: the
-            experiment's).
-        cca_dim: canonical directions that cca and kcca-* keep, the most correlated first
-            (default: all of them, min(d_S, d_T), 6 on both experiments; the paper does not
-            say; other methods ignore it, but for those a plugin registers reads_cca_dim).
-            cca keeps at most min(d_S, d_T); a kernel CCA has as many directions as its
-            subsample of pairs, so kcca-* keep what is asked.
-        keep_solved_from: from this target iteration on (1-based), a test condition whose
-            samples all succeeded and then not all goes back to the policy that solved it, with
-            half the step (common.trajopt.ILQGConfig.keep_solved_from; default: off; 8 measured
-            on pull in docs/results/pull-keep-solved: +0.05 at iteration 15 on fresh seeds, not
-            adopted by its rule).
-        plugins: Python modules (names, or paths of .py files) imported before anything else,
-            to register robots, tasks, experiments or embedding methods of your own
-            (docs/extending.md).
-        out: output folder for results.json and curve.png.
-        cache: folder caching learned skills across runs.
-    """
-
-    experiment: str = "button"
-    method: str = "ifs"
-    alignment: str = "time"
-    proxies: tuple[str, ...] | None = None
-    seed: int = 0
-    iterations: int = 10   # a command line's default is the experiment's (ExperimentSpec)
-    skill_iterations: int = 15
-    samples: int = 5
-    T: int = 100
-    alpha: float | None = None
-    late_alpha: float | None = None
-    decay_from: int | None = None
-    transfer_scale: str = "unit"
-    dtw_rounds: int = 3
-    dtw_band: int | None = None
-    dtw_min_gain: float = 0.1
-    embedding_epochs: int = 200
-    embedding_members: int | None = None
-    velocity_weight: float | None = None
-    cca_dim: int | None = None
-    keep_solved_from: int | None = None
-    plugins: tuple[str, ...] = ()
-    out: Path = Path("runs/latest")
-    cache: Path = Path("runs/cache")
+    experiment: str = option("button", "which experiment (button: arm3 → arm4; pull: arm3 → "
+                             "tendon3).", choices=EXPERIMENT_CHOICES)
+    method: str = option("ifs", "transfer method: ifs is the paper's; none learns from the "
+                         "sparse cost alone; shaped trains the target on the shaped cost (an "
+                         "upper bound).", choices=METHOD_CHOICES)
+    alignment: str = option("time", "pairing of proxy states: time (same step) or dtw (EM with "
+                            "dynamic time warping in the learned feature space).",
+                            choices=ALIGNMENTS)
+    proxies: tuple[str, ...] | None = option(None, "proxy tasks whose pairs train the "
+                                             "embedding (default: the experiment's).",
+                                             metavar="TASK")
+    seed: int = option(0, "seed of every random draw of the run.", metavar="N")
+    # None: the experiment's own number, set when the config is made (__post_init__)
+    iterations: int | None = option(None, "target iterations on the test task.", metavar="N",
+                                    default_text=lambda: "the experiment's: " + ", ".join(
+                                        f"{e.name} {e.iterations}" for e in EXPERIMENTS.values()))
+    skill_iterations: int = option(15, "iLQG iterations of every known skill (proxies, source "
+                                   "test skill).", metavar="N")
+    samples: int = option(5, "target episodes per condition per iteration.", metavar="N")
+    T: int = option(100, "steps per episode (dt = 0.05 s each).", metavar="N")
+    alpha: float | None = option(None, "transfer weight α; given alone, constant (default: the "
+                                 "experiment's schedule).", metavar="A")
+    late_alpha: float | None = option(None, "α from iteration decay_from on (default: the "
+                                      "experiment's; none if alpha is given).", metavar="A")
+    decay_from: int | None = option(None, "the 0-based target iteration where α becomes "
+                                    "late_alpha (default: the experiment's).", metavar="I")
+    transfer_scale: str = option(
+        "unit", "unit divides the transfer cost by the spread of the source's feature targets "
+        "(their total variance over steps and conditions), so that alpha means the same for "
+        "every method whatever the scale of its feature space; raw uses alpha as is.",
+        choices=TRANSFER_SCALES)
+    dtw_rounds: int = option(3, "DTW re-pairing rounds when alignment is dtw, each followed by "
+                             "a refit of the method from scratch on the new pairs (every method "
+                             "alike: common.embedding.fit_embedding_em).", metavar="N")
+    dtw_band: int | None = option(None, "half-width in steps of the Sakoe-Chiba band that keeps "
+                                  "the DTW re-pairing near the diagonal (none: unconstrained).",
+                                  metavar="STEPS|none", parse=_band, default_text="none")
+    dtw_min_gain: float = option(
+        0.1, "a trajectory pair keeps its alignment unless DTW's re-pairing lowers its summed "
+        "feature distance by more than this fraction, in [0, 1), and a re-pairing that changes "
+        "nothing ends the DTW rounds (0: DTW's always; 0.1 was chosen on tuning seeds: "
+        "docs/results/dtw-min-gain).", metavar="G")
+    embedding_epochs: int = option(200, "training epochs of the learned embedding (ifs, "
+                                   "direct).", metavar="N")
+    embedding_members: int | None = option(
+        None, "fits of the method (seeds seed + 1000·k) whose mean transfer cost guides the "
+        "target, an ensemble.", metavar="K", default_text=lambda: _per_experiment(
+            "embedding_members"))
+    velocity_weight: float | None = option(
+        None, "scale, in (0, 1], of the velocity half of each agent state relative to the "
+        "positions' after the embedding's per-dimension normalisation.", metavar="W",
+        default_text=lambda: _per_experiment("velocity_weight"))
+    cca_dim: int | None = option(
+        None, "canonical directions that cca and kcca-* keep, the most correlated first "
+        "(default: all of them, min(d_S, d_T), 6 on both experiments; the paper does not say; "
+        "other methods ignore it, but for those a plugin registers reads_cca_dim). cca keeps "
+        "at most min(d_S, d_T); a kernel CCA has as many directions as its subsample of pairs, "
+        "so kcca-* keep what is asked.", metavar="K")
+    keep_solved_from: int | None = option(
+        None, "from this target iteration on (1-based), a test condition whose samples all "
+        "succeeded and then not all goes back to the policy that solved it, with half the step "
+        "(common.trajopt.ILQGConfig.keep_solved_from; default: off; 8 measured on pull in "
+        "docs/results/pull-keep-solved: +0.05 at iteration 15 on tuning seeds, not adopted by "
+        "its rule).", metavar="K")
+    plugins: tuple[str, ...] = option((), PLUGINS_HELP, metavar="MODULE_OR_FILE")
+    out: Path = option(Path("runs/latest"), "output folder for results.json and curve.png.",
+                       metavar="DIR")
+    cache: Path = option(Path("runs/cache"), "folder caching learned skills across runs.",
+                         metavar="DIR")
 
     def __post_init__(self) -> None:
         load_plugins(self.plugins)   # what they register is what the rest is checked against
         _choose("experiment", self.experiment, tuple(EXPERIMENTS))
+        if self.iterations is None:   # the one default: the experiment's own number
+            object.__setattr__(self, "iterations", self.spec.iterations)
         _choose("method", self.method, method_choices())
         _choose("alignment", self.alignment, ALIGNMENTS)
         _choose("transfer scale", self.transfer_scale, TRANSFER_SCALES)
@@ -287,67 +293,33 @@ def _choose(what: str, value: str, choices: tuple[str, ...]) -> None:
         raise ValueError(f"unknown {what} {value!r}; choose one of {', '.join(choices)}")
 
 
-def _field_help() -> dict[str, str]:
-    """RunConfig's attribute docs keyed by field name ("a, b: text" documents both)."""
-    doc = (RunConfig.__doc__ or "").split("Attributes:")[-1]
-    out: dict[str, str] = {}
-    names: list[str] = []
-    for line in doc.splitlines():
-        head, sep, rest = line.strip().partition(": ")
-        if sep and line.startswith(" " * 8) and not line.startswith(" " * 9):
-            names = [n.strip() for n in head.split(",")]
-            out.update({n: rest for n in names})
-        elif names and line.strip():
-            out.update({n: out[n] + " " + line.strip() for n in names})
-    return out
-
-
-Options = argparse.ArgumentParser | argparse._ArgumentGroup
-"""Where options are added: a parser, or one of its groups (``--help`` lists them apart)."""
 SIZE_OPTIONS = ("skill_iterations", "samples", "T", "dtw_rounds", "embedding_epochs")
 """The integer options that size a run, shared by every command."""
+TARGET_OPTIONS = ("alpha", "late_alpha", "decay_from", "transfer_scale", "keep_solved_from")
+"""The target's options (the transfer weight's schedule and the optimiser), shared likewise."""
+EMBEDDING_OPTIONS = ("dtw_band", "dtw_min_gain", "embedding_members", "velocity_weight",
+                     "cca_dim")
+"""The embedding's options, shared likewise."""
+RUN_GROUPS = (("what to run", ("experiment", "method", "alignment", "proxies", "seed",
+                               "iterations")),
+              ("sizes", SIZE_OPTIONS),
+              ("the target: transfer weight and optimiser", TARGET_OPTIONS),
+              ("the embedding", EMBEDDING_OPTIONS))
 
 
-def _with_default(text: str, value: object) -> str:
-    return f"{text.rstrip('.')} (default {value})."
-
-
-def add_iterations_arg(parser: Options, text: str) -> None:
-    """``--iterations``, default None: the experiment's (:attr:`ExperimentSpec.iterations`)."""
-    parser.add_argument("--iterations", type=int, default=None, metavar="N",
-                        help=_with_default(text, "the experiment's: " + ", ".join(
-                            f"{e.name} {e.iterations}" for e in EXPERIMENTS.values())))
+def _per_experiment(name: str) -> str:
+    """An experiment-dependent default in words: "the experiment's: button 1, pull 3"."""
+    return "the experiment's: " + ", ".join(f"{e.name} {getattr(e, name):g}"
+                                            for e in EXPERIMENTS.values())
 
 
 def add_run_args(parser: argparse.ArgumentParser) -> None:
-    """The experiment options, documented from :class:`RunConfig`, in groups."""
-    h, d = _field_help(), RunConfig()
-    what = parser.add_argument_group("what to run")
-    what.add_argument("--experiment", choices=EXPERIMENT_CHOICES, default=d.experiment,
-                      help=h["experiment"])
-    what.add_argument("--method", choices=METHOD_CHOICES, default=d.method, help=h["method"])
-    what.add_argument("--alignment", choices=ALIGNMENTS, default=d.alignment,
-                      help=h["alignment"])
-    what.add_argument("--proxies", nargs="+", default=None, metavar="TASK", help=h["proxies"])
-    what.add_argument("--seed", type=int, default=d.seed, metavar="N",
-                      help=_with_default(h["seed"], d.seed))
-    add_iterations_arg(what, h["iterations"])
-    add_size_args(parser.add_argument_group("sizes"))
-    add_target_args(parser.add_argument_group("the target: transfer weight and optimiser"))
-    add_embedding_args(parser.add_argument_group("the embedding"))
+    """Every option of :class:`RunConfig`, in groups."""
+    for title, names in RUN_GROUPS:
+        add_options(parser.add_argument_group(title), RunConfig, names)
     files = parser.add_argument_group("plugins and files")
     add_plugin_args(files)
-    files.add_argument("--out", type=Path, default=d.out, metavar="DIR", help=h["out"])
-    files.add_argument("--cache", type=Path, default=d.cache, metavar="DIR", help=h["cache"])
-
-
-def add_size_args(parser: Options) -> None:
-    """The options of :data:`SIZE_OPTIONS`."""
-    h, d = _field_help(), RunConfig()
-    for name in SIZE_OPTIONS:
-        parser.add_argument("--" + name.replace("_", "-"), dest=name, type=int,
-                            default=getattr(d, name), metavar="N",
-                            help=_with_default(h[name], getattr(d, name)))
+    add_options(files, RunConfig, ("out", "cache"))
 
 
 def parse_run_args(parser: argparse.ArgumentParser,
@@ -358,68 +330,19 @@ def parse_run_args(parser: argparse.ArgumentParser,
     return parser.parse_args(argv)
 
 
-def add_target_args(parser: Options) -> None:
-    """``--alpha``, ``--late-alpha``, ``--decay-from`` (the transfer weight's schedule),
-    ``--transfer-scale`` and ``--keep-solved-from``: the target's options shared by every
-    command."""
-    h, d = _field_help(), RunConfig()
-    parser.add_argument("--alpha", type=float, default=None, metavar="A", help=h["alpha"])
-    parser.add_argument("--late-alpha", dest="late_alpha", type=float, default=None,
-                        metavar="A", help=h["late_alpha"])
-    parser.add_argument("--decay-from", dest="decay_from", type=int, default=None,
-                        metavar="I", help=h["decay_from"])
-    parser.add_argument("--transfer-scale", dest="transfer_scale", choices=TRANSFER_SCALES,
-                        default=d.transfer_scale, help=h["transfer_scale"])
-    parser.add_argument("--keep-solved-from", dest="keep_solved_from", type=int, default=None,
-                        metavar="K", help=h["keep_solved_from"])
-
-
-def add_embedding_args(parser: Options) -> None:
-    """``--dtw-band``, ``--dtw-min-gain``, ``--embedding-members``, ``--velocity-weight``,
-    ``--cca-dim``: the embedding options shared by every command."""
-    h, d = _field_help(), RunConfig()
-    parser.add_argument("--dtw-band", dest="dtw_band", type=_band, default=d.dtw_band,
-                        metavar="STEPS|none",
-                        help=_with_default(h["dtw_band"], str(d.dtw_band).lower()))
-    parser.add_argument("--dtw-min-gain", dest="dtw_min_gain", type=float,
-                        default=d.dtw_min_gain, metavar="G",
-                        help=_with_default(h["dtw_min_gain"], f"{d.dtw_min_gain:g}"))
-    for name, kind, metavar in (("embedding_members", int, "K"),
-                                ("velocity_weight", float, "W")):
-        default = ", ".join(f"{experiment} {getattr(spec, name):g}"
-                            for experiment, spec in EXPERIMENTS.items())
-        parser.add_argument("--" + name.replace("_", "-"), dest=name, type=kind, default=None,
-                            metavar=metavar, help=h[name].replace(
-                                "the experiment's)", f"the experiment's: {default})"))
-    parser.add_argument("--cca-dim", dest="cca_dim", type=int, default=None, metavar="K",
-                        help=h["cca_dim"])
-
-
-def _band(text: str) -> int | None:
-    if text.lower() == "none":
-        return None
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError("the DTW band must be >= 0 or none")
-    return value
-
-
 def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
     """The RunConfig the parsed options describe."""
     names = {f.name for f in fields(RunConfig)}
     kwargs = {k: v for k, v in vars(ns).items() if k in names}
-    if kwargs.get("iterations") is None:
-        kwargs["iterations"] = EXPERIMENTS[kwargs.get("experiment", RunConfig.experiment)
-                                           ].iterations
     for name in ("proxies", "plugins"):
         if kwargs.get(name):
             kwargs[name] = tuple(kwargs[name])
     return RunConfig(**kwargs)
 
 
-__all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "EXPERIMENTS", "EXPERIMENT_CHOICES",
-           "METHODS", "METHOD_CHOICES", "NO_EMBEDDING", "SIZE_OPTIONS", "TRANSFER_SCALES",
-           "LiveChoices", "method_choices", "AlphaSchedule", "ExperimentSpec", "Options",
-           "RunConfig", "add_embedding_args", "add_iterations_arg", "add_plugin_args",
-           "add_run_args", "add_size_args", "add_target_args", "parse_run_args",
-           "register_experiment", "run_config_from_args"]
+__all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "EMBEDDING_OPTIONS", "EXPERIMENTS",
+           "EXPERIMENT_CHOICES", "METHODS", "METHOD_CHOICES", "NO_EMBEDDING", "RUN_GROUPS",
+           "SIZE_OPTIONS", "TARGET_OPTIONS", "TRANSFER_SCALES", "LiveChoices", "method_choices",
+           "AlphaSchedule", "ExperimentSpec", "Options", "RunConfig", "add_options",
+           "add_plugin_args", "add_run_args", "parse_run_args", "register_experiment",
+           "run_config_from_args"]

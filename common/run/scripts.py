@@ -15,7 +15,7 @@ from common.run import inproc, pipeline
 from common.run.experiment import RunConfig, add_run_args, parse_run_args, run_config_from_args
 from common.run.results import RunResults
 
-_ROOT = Path(__file__).resolve().parent.parent
+_ROOT = Path(__file__).resolve().parents[2]
 
 
 def script_command(script: str | Path, argv: list[str] | None = None) -> str:

@@ -31,9 +31,9 @@ import numpy as np
 from common.bus import wire
 from common.embedding import ProxyData, TrajKey
 from common.run.experiment import RunConfig
+from common.run.fingerprint import RUN_CODE, code_fingerprint
 from common.run.pipeline import learn_embedding, skill_spec
 from common.run.plugins import plugins_digest
-from common.run.fingerprint import RUN_CODE, code_fingerprint
 from common.run.versions import RESULT_PACKAGES, package_versions
 from services.messages import check_demo, layout, pairing_message, weights_message
 

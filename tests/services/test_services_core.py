@@ -14,8 +14,8 @@ import pytest
 from common.bus import AliveEvent, wire
 from common.embedding import TrajKey
 from common.run.experiment import RunConfig, add_run_args, run_config_from_args
-from common.run.pipeline import all_feature_targets, learn_embedding, proxy_data
 from common.run.fingerprint import RUN_CODE, code_fingerprint
+from common.run.pipeline import all_feature_targets, learn_embedding, proxy_data
 from common.trajopt.algorithm import ILQG
 from services.embedding_learner.core import (
     LearnerCore,

@@ -15,13 +15,13 @@ step multiplier is halved; only where the next's samples are those of iteration 
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
 import sys  # noqa: E402
 
-from common.scripts import run_patched  # noqa: E402
+from common.run.scripts import run_patched  # noqa: E402
 
 
 def _add_args(p) -> None:

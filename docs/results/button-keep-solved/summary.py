@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from common.evaluation.stats import bootstrap_ci
-from common.results import load_results
+from common.run.results import load_results
 
 
 def curves(path: Path) -> dict[int, list[float]]:

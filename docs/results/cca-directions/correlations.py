@@ -12,7 +12,7 @@ figures as JSON.
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -24,8 +24,8 @@ import numpy as np  # noqa: E402
 
 from common.embedding.factory import fit_embedding_logged  # noqa: E402
 from common.embedding.pairing import time_pairing  # noqa: E402
-from common.experiment import RunConfig  # noqa: E402
-from common.pipeline import embedding_config, proxy_data, proxy_skills  # noqa: E402
+from common.run.experiment import RunConfig  # noqa: E402
+from common.run.pipeline import embedding_config, proxy_data, proxy_skills  # noqa: E402
 
 
 def correlations(experiment: str, seed: int, cache: Path) -> list[float]:

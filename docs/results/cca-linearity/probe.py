@@ -27,7 +27,7 @@ do off the proxy data?
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -40,16 +40,16 @@ import numpy as np  # noqa: E402
 from common.embedding import fit_embedding  # noqa: E402
 from common.embedding.diagnostics import ridge_probe  # noqa: E402
 from common.embedding.pairing import paired_states, time_pairing  # noqa: E402
-from common.embedding_quality import heldout_pairs  # noqa: E402
-from common.experiment import RunConfig  # noqa: E402
-from common.pipeline import (  # noqa: E402
+from common.run.experiment import RunConfig  # noqa: E402
+from common.run.learn_skill import config_for  # noqa: E402
+from common.run.pipeline import (  # noqa: E402
     agent_states,
     embedding_config,
     proxy_data,
     proxy_skills,
     source_test_skill,
 )
-from common.trajopt.experiment import config_for  # noqa: E402
+from common.run.views.embedding_quality import heldout_pairs  # noqa: E402
 from common.trajopt.io import load_policies  # noqa: E402
 from common.trajopt.sampling import sample_condition  # noqa: E402
 

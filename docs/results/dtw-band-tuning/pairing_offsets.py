@@ -10,7 +10,7 @@ steps are (|i − j| of each pair).
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -19,8 +19,8 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from common.experiment import RunConfig  # noqa: E402
-from common.pipeline import learn_embedding, proxy_data, proxy_skills  # noqa: E402
+from common.run.experiment import RunConfig  # noqa: E402
+from common.run.pipeline import learn_embedding, proxy_data, proxy_skills  # noqa: E402
 
 
 def main() -> None:

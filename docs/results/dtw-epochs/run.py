@@ -8,7 +8,7 @@ Every option of ``run_local.py`` is taken as is. ``--dtw-epochs E`` makes each o
 ``--dtw-rounds`` re-pairing rounds train E epochs (continuing from the weights of the round
 before) instead of ``--embedding-epochs``, which the product does: so the DTW pairing no
 longer trains (1 + rounds) times as long as the time pairing. It replaces
-``common.pipeline.embedding_config`` in this process and changes nothing else; the product has
+``common.run.pipeline.embedding_config`` in this process and changes nothing else; the product has
 no such option.
 
 Written against the product's DTW before ``a52e277`` (ifs's own in-fit EM, which this script
@@ -20,7 +20,7 @@ message: check out the commit its README names.
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -28,11 +28,11 @@ import argparse  # noqa: E402
 import sys  # noqa: E402
 from dataclasses import replace  # noqa: E402
 
-from common import pipeline  # noqa: E402
 from common.embedding import ifs  # noqa: E402
 from common.embedding.factory import EmbeddingConfig  # noqa: E402
-from common.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
-from common.scripts import run_script  # noqa: E402
+from common.run import pipeline  # noqa: E402
+from common.run.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
+from common.run.scripts import run_script  # noqa: E402
 
 
 def main() -> int:

@@ -16,7 +16,7 @@ over the trajectory pairs and the share above 0.05, 0.1 and 0.2.
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -30,8 +30,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "dtw-rate"))
 from run import demo_gammas, retimed_data  # noqa: E402
 
 from common.embedding.dtw import dtw, feature_costs, path_gain  # noqa: E402
-from common.experiment import EXPERIMENTS, RunConfig  # noqa: E402
-from common.pipeline import learn_embedding, proxy_data, proxy_skills  # noqa: E402
+from common.run.experiment import EXPERIMENTS, RunConfig  # noqa: E402
+from common.run.pipeline import learn_embedding, proxy_data, proxy_skills  # noqa: E402
 
 QUANTILES = (0.0, 0.5, 0.9, 1.0)
 SHARES = (0.05, 0.1, 0.2)

@@ -27,7 +27,7 @@ message: check out the commit its README names.
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -47,8 +47,8 @@ from common.embedding.data import ProxyData  # noqa: E402
 from common.embedding.embedding import FitResult  # noqa: E402
 from common.embedding.normalize import Normalizer  # noqa: E402
 from common.embedding.pairing import Pairing, dtw_repair, mean_step_offset, time_pairing  # noqa: E402
-from common.experiment import EXPERIMENTS, RunConfig  # noqa: E402
-from common.pipeline import learn_embedding, proxy_data, proxy_skills  # noqa: E402
+from common.run.experiment import EXPERIMENTS, RunConfig  # noqa: E402
+from common.run.pipeline import learn_embedding, proxy_data, proxy_skills  # noqa: E402
 
 
 def state_error(pairing: Pairing, original: ProxyData, retimed: ProxyData) -> float:

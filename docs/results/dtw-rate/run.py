@@ -31,7 +31,7 @@ The product has no such option.
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -41,12 +41,12 @@ from collections.abc import Callable, Iterable, Mapping  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from common import inproc  # noqa: E402
 from common.embedding.data import ProxyData, TrajKey  # noqa: E402
 from common.embedding.pairing import Pairing, alignment_error, time_pairing  # noqa: E402
-from common.experiment import add_run_args, run_config_from_args  # noqa: E402
-from common.results import save_results  # noqa: E402
-from common.scripts import run_script  # noqa: E402
+from common.run import inproc  # noqa: E402
+from common.run.experiment import add_run_args, run_config_from_args  # noqa: E402
+from common.run.results import save_results  # noqa: E402
+from common.run.scripts import run_script  # noqa: E402
 
 
 def warp_times(T: int, gamma: float) -> tuple[np.ndarray, np.ndarray]:

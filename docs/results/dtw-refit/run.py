@@ -24,7 +24,7 @@ message: check out the commit its README names.
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -39,8 +39,8 @@ from common.embedding.data import ProxyData  # noqa: E402
 from common.embedding.embedding import FitResult  # noqa: E402
 from common.embedding.normalize import Normalizer  # noqa: E402
 from common.embedding.pairing import Pairing, dtw_repair, mean_step_offset  # noqa: E402
-from common.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
-from common.scripts import run_script  # noqa: E402
+from common.run.experiment import RunConfig, add_run_args, run_config_from_args  # noqa: E402
+from common.run.scripts import run_script  # noqa: E402
 
 
 def fit_ifs_refit(data: ProxyData, pairing: Pairing, cfg: ifs.IFSConfig, seed: int,

@@ -6,13 +6,13 @@ episode (run from the repo root)::
 
 Every option of ``run_local.py`` is taken as is. The transfer cost of every step before
 ``--early-fraction`` · T is multiplied by ``--early-weight``; the rest of the episode and the
-sparse cost are unchanged. It replaces ``common.pipeline.transfer_cost`` in this process and
+sparse cost are unchanged. It replaces ``common.run.pipeline.transfer_cost`` in this process and
 changes nothing else; the product has no such option.
 """
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -21,9 +21,9 @@ import sys  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from common import pipeline  # noqa: E402
 from common.costs import Cost, CostExpansion  # noqa: E402
-from common.scripts import run_patched  # noqa: E402
+from common.run import pipeline  # noqa: E402
+from common.run.scripts import run_patched  # noqa: E402
 from common.trajectory import Trajectory  # noqa: E402
 
 

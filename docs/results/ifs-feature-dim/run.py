@@ -16,7 +16,7 @@ means the same for every ``--feature-dim``.
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -24,7 +24,7 @@ import argparse  # noqa: E402
 import sys  # noqa: E402
 from dataclasses import replace  # noqa: E402
 
-from common.scripts import patch_embedding_config, run_patched  # noqa: E402
+from common.run.scripts import patch_embedding_config, run_patched  # noqa: E402
 
 
 def _add_args(p: argparse.ArgumentParser) -> None:

@@ -16,7 +16,7 @@ comes from the perturbation and not from nondeterminism. Prints one line per see
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -31,8 +31,8 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from common.envs import make_env  # noqa: E402
+from common.run.learn_skill import config_for  # noqa: E402
 from common.trajopt.algorithm import ILQG, IterationLog  # noqa: E402
-from common.trajopt.experiment import config_for  # noqa: E402
 
 PERTURBATION = 1e-12
 

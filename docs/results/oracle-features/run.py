@@ -21,7 +21,7 @@ size the maps' regression; smaller only for a quick check of the script.
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -34,13 +34,13 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from common import inproc  # noqa: E402
 from common.embedding.data import ProxyData  # noqa: E402
 from common.embedding.embedding import FitResult, _numpy_apply  # noqa: E402
 from common.embedding.pairing import time_pairing  # noqa: E402
 from common.envs import make_env  # noqa: E402
-from common.experiment import RunConfig, run_config_from_args  # noqa: E402
-from common.scripts import run_patched  # noqa: E402
+from common.run import inproc  # noqa: E402
+from common.run.experiment import RunConfig, run_config_from_args  # noqa: E402
+from common.run.scripts import run_patched  # noqa: E402
 
 SAMPLES = 20000
 STEPS = 4000

@@ -17,7 +17,7 @@ from the paper (whose state includes the velocities), so not an option of the pr
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -27,11 +27,11 @@ from dataclasses import dataclass, replace  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from common import inproc, pipeline  # noqa: E402
 from common.embedding.data import ProxyData  # noqa: E402
 from common.embedding.embedding import FitResult, MappedEmbedding, _numpy_apply  # noqa: E402
-from common.experiment import RunConfig  # noqa: E402
-from common.scripts import run_patched  # noqa: E402
+from common.run import inproc, pipeline  # noqa: E402
+from common.run.experiment import RunConfig  # noqa: E402
+from common.run.scripts import run_patched  # noqa: E402
 
 
 @dataclass(frozen=True, eq=False)

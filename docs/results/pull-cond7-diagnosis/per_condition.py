@@ -17,7 +17,7 @@ of the four training ones, and ``--norm-transfer`` makes the transfer cost the p
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -27,10 +27,10 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from common import inproc, pipeline  # noqa: E402
 from common.costs import L1L2Cost, TorchResidual  # noqa: E402
-from common.experiment import RunConfig  # noqa: E402
-from common.skills import learn_skill  # noqa: E402
+from common.run import inproc, pipeline  # noqa: E402
+from common.run.experiment import RunConfig  # noqa: E402
+from common.run.skills import learn_skill  # noqa: E402
 from common.trajopt.algorithm import ILQG  # noqa: E402
 from common.trajopt.sampling import sample_condition  # noqa: E402
 

@@ -11,7 +11,7 @@ target's failures, the term's minimum is not a pull there: the embedding mislead
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -22,8 +22,8 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from common.embedding.transfer import transfer_cost  # noqa: E402
-from common.experiment import RunConfig  # noqa: E402
-from common.pipeline import (  # noqa: E402
+from common.run.experiment import RunConfig  # noqa: E402
+from common.run.pipeline import (  # noqa: E402
     TargetCosts,
     all_feature_targets,
     feature_spread,

@@ -26,7 +26,7 @@ without any extrapolation. A diagnostic, not an option of the product: it change
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -44,10 +44,10 @@ from task_region_probe import (  # noqa: E402  (the script beside this one)
     reach_probe_data,
 )
 
-from common.embedding_quality import _agent, _demo_states, _ee  # noqa: E402
-from common.experiment import RunConfig  # noqa: E402
-from common.pipeline import agent_states, learn_embedding, proxy_data, proxy_skills  # noqa: E402
-from common.skills import heldout_rollouts  # noqa: E402
+from common.run.experiment import RunConfig  # noqa: E402
+from common.run.pipeline import agent_states, learn_embedding, proxy_data, proxy_skills  # noqa: E402
+from common.run.skills import heldout_rollouts  # noqa: E402
+from common.run.views.embedding_quality import _agent, _demo_states, _ee  # noqa: E402
 
 EDITS = ("base", "vel_swap", "vel_zero")
 

@@ -16,7 +16,7 @@ the experiment's default.
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -29,9 +29,9 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from common import inproc, pipeline  # noqa: E402
 from common.embedding import Embedding  # noqa: E402
-from common.experiment import RunConfig  # noqa: E402
+from common.run import inproc, pipeline  # noqa: E402
+from common.run.experiment import RunConfig  # noqa: E402
 
 TUNING_SEEDS = (100, 101, 102, 103, 105, 106, 107, 108, 109)
 

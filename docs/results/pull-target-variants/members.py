@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from common.evaluation.stats import Interval, bootstrap_ci, paired_auc_difference, summarize
-from common.results import load_results
+from common.run.results import load_results
 
 
 def main() -> None:

@@ -12,7 +12,7 @@ mean success at iterations 10, 15, 20, the AUC, and each seed's success at 15.
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -24,8 +24,8 @@ from multiprocessing import Pool  # noqa: E402
 import numpy as np  # noqa: E402
 
 from common.envs import make_env  # noqa: E402
+from common.run.learn_skill import config_for  # noqa: E402
 from common.trajopt.algorithm import run_ilqg  # noqa: E402
-from common.trajopt.experiment import config_for  # noqa: E402
 
 
 def run_seed(job: tuple[int, dict]) -> tuple[int, list[float]]:

@@ -20,7 +20,7 @@ and their means; each seed's run folder goes to ``RUNS/NAME/seed<k>`` with ``--r
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -34,9 +34,9 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from common import inproc  # noqa: E402
-from common.experiment import ALIGNMENTS, METHODS, RunConfig  # noqa: E402
-from common.scripts import patch_embedding_config  # noqa: E402
+from common.run import inproc  # noqa: E402
+from common.run.experiment import ALIGNMENTS, METHODS, RunConfig  # noqa: E402
+from common.run.scripts import patch_embedding_config  # noqa: E402
 
 TUNING_SEEDS = (100, 101, 102, 103, 105, 106, 107, 108, 109)
 ITERATIONS = {"pull": 20, "button": 15}

@@ -18,7 +18,7 @@ product has no such task.
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -26,9 +26,9 @@ import sys  # noqa: E402
 from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from common import experiment  # noqa: E402
 from common.envs import register_task, tasks  # noqa: E402
-from common.scripts import run_patched  # noqa: E402
+from common.run import experiment  # noqa: E402
+from common.run.scripts import run_patched  # noqa: E402
 
 REACHVIA = tasks.TaskSpec(
     "reachvia", str(Path(__file__).resolve().parent / "reachvia.xml"), None, (), ("ee",),
