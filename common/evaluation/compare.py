@@ -2,7 +2,9 @@
 
     python -m common.evaluation.compare docs/results/pull /tmp/rerun/pull
 
-For every curve (``runs/<curve>/seed<k>/results.json``) present in both folders it prints how
+For every curve (``runs/<curve>/seed<k>/results.json``, or the rows ``runs/<curve>/seed<k>`` of
+the ``runs.jsonl`` that holds the folder: :mod:`common.evaluation.table`) present in both folders
+it prints how
 many seeds' success curves are identical, the largest difference of one iteration's success,
 and whether the two agree within noise at the report's iterations (5, 10, last): the 95%
 bootstrap interval of the rerun's success minus the reference's, paired by seed, holds 0. (A
@@ -10,9 +12,9 @@ paired difference, not the reference's own interval: where every reference seed 
 interval has width 0, and a single missed episode elsewhere would leave it.) Exit status 0 when
 every common curve agrees, 1 when one does not, 2 when the folders share no curve. When the two
 folders record different CPUs (``report.md``'s ``machine cpu`` lines, or a run's
-``config.json``: model name, family and model, vector extensions; compared on what both
-record) it says so: runs repeat bit for bit only on the same kind of CPU, so across CPUs they
-can agree only within noise.
+``config.json`` or table row's ``machine``: model name, family and model, vector extensions;
+compared on what both record) it says so: runs repeat bit for bit only on the same kind of CPU,
+so across CPUs they can agree only within noise.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import numpy as np
 
 from common.evaluation.environment import parse_machine_lines
 from common.evaluation.stats import AT_ITERATIONS, bootstrap_ci
+from common.evaluation.table import rows_under, runs_matching
 from common.results import RunResults, load_results
 
 
@@ -47,8 +50,15 @@ class CurveComparison:
 
 
 def load_runs(report: Path) -> dict[str, dict[int, RunResults]]:
-    """``{curve: {seed: results}}`` of every finished run under ``report/runs``."""
+    """``{curve: {seed: results}}`` of every finished run under ``report/runs``: from the table
+    that holds ``report`` (its ``runs.jsonl`` or a study's above it) when there is one, else
+    from the run folders."""
     out: dict[str, dict[int, RunResults]] = {}
+    tabled = runs_matching(report, depth=3, first="runs")
+    if tabled is not None:
+        for run, res in tabled:
+            out.setdefault(run.parts[1], {})[res.seed] = res
+        return out
     for path in sorted(Path(report).glob("runs/*/seed*/results.json")):
         res = load_results(path)
         out.setdefault(path.parent.parent.name, {})[res.seed] = res
@@ -90,14 +100,20 @@ _CPU_KEYS = ("cpu", "cpu id", "cpu simd")
 def recorded_cpu(report: Path) -> dict[str, str]:
     """What a report folder says of the CPU it was made on (model name, and since 2026-12-22
     family/model and vector extensions): its ``report.md``'s ``- machine cpu…`` lines (as
-    :mod:`common.evaluation.report` writes them), else its first run's ``config.json`` (runs
-    record the machine since 2026-12-20); empty if neither says."""
+    :mod:`common.evaluation.report` writes them), else its first run's ``config.json`` or, where
+    a table holds the runs, its first such row's ``machine`` (runs record the machine since
+    2026-12-20); empty if neither says."""
     try:
         lines = parse_machine_lines((Path(report) / "report.md").read_text())
     except OSError:
         lines = {}
     if "cpu" in lines:
         return {k: lines[k] for k in _CPU_KEYS if k in lines}
+    rows = rows_under(report)
+    if rows is not None:
+        machines = [r["machine"] for r in rows if r["machine"] is not None
+                    and r["run"].startswith("runs/")]
+        return {k: str(machines[0][k]) for k in _CPU_KEYS if k in machines[0]} if machines else {}
     for path in sorted(Path(report).glob("runs/*/seed*/config.json")):
         try:
             info = json.loads(path.read_text())["machine"]

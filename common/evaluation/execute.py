@@ -21,6 +21,7 @@ from common.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
 from common.embedding.store import EMBEDDING_FILE
 from common.evaluation import environment
 from common.evaluation.plan import PlannedRun
+from common.evaluation.table import row_results, tabled_run
 from common.experiment import RunConfig
 from common.inproc import run_inproc
 from common.plugins import load_plugins, plugins_digest
@@ -76,13 +77,18 @@ def config_from_record(record: dict, out: Path, cache: Path = RunConfig.cache) -
 
 
 def finished_results(cfg: RunConfig) -> RunResults | None:
-    """The run's results if its folder holds a finished run of the very same configuration."""
+    """The run's results if its folder holds a finished run of the very same configuration (or,
+    where the folder is gone, the row of a table that holds it: :mod:`common.evaluation.table`;
+    so ``--report-only`` reports a committed table's runs)."""
     folder = Path(cfg.out)
     try:
         recorded = json.loads((folder / CONFIG_FILE).read_text())["config"]
         results = load_results(folder / RESULTS_FILE)
     except (OSError, ValueError, KeyError, TypeError):
-        return None
+        row = None if folder.exists() else tabled_run(folder)  # a committed report's runs.jsonl
+        if row is None:
+            return None
+        recorded, results = row["config"], row_results(row)
     if recorded != config_record(cfg) or len(results.success_rate) != cfg.iterations:
         return None
     return results

@@ -224,7 +224,8 @@ def find_table(folder: Path) -> Path | None:
 def rows_under(folder: Path) -> list[Row] | None:
     """The table rows of the runs under ``folder``, each ``run`` made relative to ``folder``
     (``docs/results/amd-cpu/button`` gives ``amd-cpu/runs.jsonl``'s ``button/...`` rows as
-    ``runs/...``); None when no table holds ``folder``."""
+    ``runs/...``; the row of ``folder`` itself, if it was a run folder, as ``.``); None when no
+    table holds ``folder``."""
     table = find_table(folder)
     if table is None:
         return None
@@ -234,9 +235,18 @@ def rows_under(folder: Path) -> list[Row] | None:
         run = row["run"]
         if prefix == ".":
             out.append(row)
+        elif run == prefix:
+            out.append({**row, "run": "."})
         elif run.startswith(prefix + "/"):
             out.append({**row, "run": run[len(prefix) + 1:]})
     return out
+
+
+def tabled_run(run_dir: Path) -> Row | None:
+    """The table row of the run folder ``run_dir`` (gone since its runs were tabled), or None
+    when no table holds it."""
+    rows = rows_under(run_dir)
+    return next((r for r in rows or () if r["run"] == "."), None)
 
 
 def runs_matching(folder: Path, depth: int, first: str | None = None

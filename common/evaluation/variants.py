@@ -4,7 +4,9 @@
 
 Reads ``ROOT/<name>/seed<k>/results.json`` (the folders ``run_local.py --inproc --out`` writes;
 several roots may be given: a setting's seeds are gathered from all of them, a seed in a later
-root replacing the same seed of the same name in an earlier one) and prints a
+root replacing the same seed of the same name in an earlier one; a root whose run folders are
+committed as a table, ``runs.jsonl``, is read from its rows ``<name>/seed<k>``:
+:mod:`common.evaluation.table`) and prints a
 Markdown table: per setting, the seeds, the mean success at the given iterations and the AUC
 with 95% bootstrap intervals over seeds, and the AUC difference to the baseline paired by seed
 (``--paired-at I`` adds the difference in success at iteration I, paired likewise: where a bar
@@ -32,18 +34,29 @@ from common.evaluation.stats import (
     paired_auc_difference,
     summarize,
 )
+from common.evaluation.table import runs_matching
 from common.results import RunResults, load_results, plot_curves
 
 
 def load_settings(roots: Sequence[Path]) -> dict[str, dict[int, RunResults]]:
     """Every ``<root>/<name>/seed<k>/results.json``, by name then seed; a name's seeds are
-    gathered over the roots, a later root's run replacing an earlier one of the same seed."""
+    gathered over the roots, a later root's run replacing an earlier one of the same seed. A
+    root without such run folders is read from the table that holds it (its rows
+    ``<name>/seed<k>``)."""
     out: dict[str, dict[int, RunResults]] = {}
     for root in roots:
-        for folder in sorted(p for p in Path(root).iterdir() if p.is_dir()):
+        found: dict[str, dict[int, RunResults]] = {}
+        folders = sorted(p for p in Path(root).iterdir() if p.is_dir()) \
+            if Path(root).is_dir() else []
+        for folder in folders:
             runs = {r.seed: r for r in map(load_results, sorted(folder.glob("seed*/results.json")))}
             if runs:
-                out.setdefault(folder.name, {}).update(runs)
+                found[folder.name] = runs
+        if not found:
+            for run, res in runs_matching(root, depth=2) or []:
+                found.setdefault(run.parts[0], {})[res.seed] = res
+        for name, runs in sorted(found.items()):
+            out.setdefault(name, {}).update(runs)
     return out
 
 
