@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from common.evaluation.stats import bootstrap_ci
+from common.evaluation.table import runs_matching
 from common.results import load_results
 
 
@@ -27,6 +28,8 @@ def curves(path: Path) -> dict[int, list[float]]:
     if path.is_dir():
         return {int(p.parent.name.removeprefix("seed")): load_results(p).success_rate
                 for p in sorted(path.glob("seed*/results.json"))}
+    if not path.suffix:   # a folder of runs committed as the study's runs.jsonl
+        return {r.seed: r.success_rate for _, r in runs_matching(path, depth=1) or []}
     return {int(k): v for k, v in json.loads(path.read_text())["success_rate"].items()}
 
 

@@ -1,7 +1,6 @@
 """Draw curves.png: mean success per target iteration of some α schedules (run from the repo root:
 ``python docs/results/pull-alpha-tuning/plot_curves.py``)."""
 
-import json
 from pathlib import Path
 
 import matplotlib
@@ -9,6 +8,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from common.evaluation.variants import load_settings  # noqa: E402
 
 ROOT = Path(__file__).parent
 CURVES = [
@@ -25,8 +26,8 @@ CURVES = [
 def main() -> None:
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for name, label in CURVES:
-        runs = sorted((ROOT / name).glob("seed*/results.json"))
-        c = np.array([json.loads(p.read_text())["success_rate"] for p in runs])
+        runs = load_settings([ROOT])[name]   # the run folders, or the folder's runs.jsonl
+        c = np.array([runs[s].success_rate for s in sorted(runs)])
         style = "--" if name.startswith("shaped") else "-"
         ax.plot(np.arange(1, c.shape[1] + 1), c.mean(0), marker="o", ms=3, ls=style, label=label)
     ax.set_xlabel("target iteration (20 episodes each)")

@@ -43,6 +43,7 @@ from per_condition import reach_on_all_conditions  # noqa: E402  (the script bes
 from common.embedding.diagnostics import ridge_probe  # noqa: E402
 from common.embedding_quality import _demo_ee, _demo_states, embedding_quality  # noqa: E402
 from common.envs import make_env  # noqa: E402
+from common.evaluation.table import tabled_run  # noqa: E402
 from common.experiment import RunConfig  # noqa: E402
 from common.pipeline import (  # noqa: E402
     agent_states,
@@ -176,7 +177,9 @@ def against_outcomes(rows: list[dict], keys: tuple[str, ...], outcomes: Path) ->
     the others, a one-sided permutation test of the difference, the rank correlation."""
     success = {}
     for r in rows:
-        per = json.loads((outcomes / f"seed{r['seed']}" / "per_condition.json").read_text())
+        run = outcomes / f"seed{r['seed']}"
+        per = json.loads((run / "per_condition.json").read_text()) if run.is_dir() \
+            else tabled_run(run)["files"]["per_condition.json"]   # the study's runs.jsonl
         success[r["seed"], r["condition"]] = np.mean([it[str(r["condition"])]
                                                       for it in per[10:15]])
     ok = np.array([success[r["seed"], r["condition"]] for r in rows])

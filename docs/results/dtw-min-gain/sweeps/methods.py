@@ -26,6 +26,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "pull-target-varian
 
 from table import ci_cell, load_runs  # noqa: E402
 
+from common.evaluation.table import folder_files, tabled_run  # noqa: E402
+
 METHODS = ("ifs", "random", "cca", "kcca-linear", "kcca-quad", "kcca-rbf", "uma", "direct")
 
 
@@ -39,8 +41,13 @@ def merged(roots: list[Path]) -> dict[str, dict[int, list[float]]]:
 
 
 def _run(roots: list[Path], name: str, seed: int) -> dict:
-    return json.loads(next(p for r in roots if (p := r / name / f"seed{seed}" / "results.json")
-                           .exists()).read_text())
+    for r in roots:
+        if (p := r / name / f"seed{seed}" / "results.json").exists():
+            return json.loads(p.read_text())
+        row = tabled_run(r / name / f"seed{seed}")   # committed as the study's runs.jsonl
+        if row is not None:
+            return folder_files(row)["results.json"]
+    raise FileNotFoundError(f"no run {name}/seed{seed} under {roots}")
 
 
 def quality(method: str, sweep_roots: list[Path], gain_roots: list[Path]) -> str:
