@@ -91,8 +91,8 @@ def test_every_experiment_script_starts_and_explains_itself(script):
     assert "--experiment" in out.stdout and "--seed" in out.stdout
 
 
-# The scripts whose runs this code can make, with the options of their own a short run needs,
-# and the ones written against code since removed, which stop saying which commit to check out.
+# The scripts whose runs this code can make, with the options of their own a short run needs
+# (those written against code since removed left docs/results; their READMEs name the commit).
 RUNS_HERE = {
     "button-keep-solved": ["--experiment", "button", "--keep-from", "1"],
     "dtw-rate": ["--experiment", "button", "--alignment", "dtw", "--gamma", "1.5"],
@@ -102,13 +102,12 @@ RUNS_HERE = {
     "positions-only": ["--experiment", "pull"],
     "via-proxy": ["--experiment", "pull"],
 }
-OLD_CODE_ONLY = {"dtw-epochs": ["--dtw-epochs", "5"], "dtw-refit": []}
 TINY = ["--T", "20", "--samples", "2", "--skill-iterations", "1", "--iterations", "1",
         "--embedding-epochs", "2"]
 
 
-def test_every_script_is_either_runnable_here_or_known_to_need_old_code():
-    assert {p.parent.name for p in SCRIPTS} == set(RUNS_HERE) | set(OLD_CODE_ONLY)
+def test_every_script_is_runnable_here():
+    assert {p.parent.name for p in SCRIPTS} == set(RUNS_HERE)
 
 
 def _short_run(name: str, options: list[str], out: Path,
@@ -130,12 +129,3 @@ def test_each_runnable_script_makes_a_short_run(name, tmp_path_factory):
     results = load_results(out / "results.json")
     assert results.experiment == RUNS_HERE[name][1] and len(results.success_rate) == 1
     assert results.command.startswith(f"python docs/results/{name}/run.py ")
-
-
-@pytest.mark.parametrize("name", sorted(OLD_CODE_ONLY))
-def test_each_old_code_script_stops_and_names_the_commit_to_check_out(name, tmp_path_factory):
-    out = tmp_path_factory.mktemp(name)
-    done = _short_run(name, ["--experiment", "pull", *OLD_CODE_ONLY[name]], out,
-                      tmp_path_factory)
-    assert done.returncode != 0 and "check out the commit" in done.stdout + done.stderr
-    assert not (out / "results.json").exists()

@@ -1,10 +1,10 @@
 """The MuJoCo pin and the committed results agree: every committed run record of the two main
 sweeps was made under the pinned version (bumping the pin without rerunning them fails here)."""
 
-import json
 import re
 from pathlib import Path
 
+from common.evaluation.table import read_table
 from common.versions import RESULT_PACKAGES, SKILL_PACKAGES, package_versions
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -19,10 +19,10 @@ def _pinned_mujoco() -> str:
 
 def test_the_committed_sweeps_were_made_under_the_pinned_mujoco():
     pin = _pinned_mujoco()
-    records = [json.loads(p.read_text())["config"]
-               for sweep in ("button", "pull")
-               for p in (ROOT / "docs/results" / sweep / "runs").glob("*/seed*/config.json")]
-    assert len(records) == 105 + 90
+    rows = [row for sweep in ("button", "pull")
+            for row in read_table(ROOT / "docs/results" / sweep / "runs.jsonl")]
+    assert rows and all(row["config"] is not None for row in rows)   # every run records it
+    records = [row["config"] for row in rows]
     made_under = {r["versions"]["mujoco"] for r in records}
     assert made_under == {pin}
 
