@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from common import experiment, inproc, pipeline
-from common.experiment import RunConfig
-from common.results import load_results
-from common.scripts import patch_embedding_config, run_patched, run_script, script_command
+from common.run import experiment, inproc, pipeline
+from common.run.experiment import RunConfig
+from common.run.results import load_results
+from common.run.scripts import patch_embedding_config, run_patched, run_script, script_command
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = sorted(p for p in (ROOT / "docs/results").glob("*/run.py"))

@@ -5,7 +5,7 @@ import re
 from pathlib import Path
 
 from common.evaluation.table import read_table
-from common.versions import RESULT_PACKAGES, SKILL_PACKAGES, package_versions
+from common.run.versions import RESULT_PACKAGES, SKILL_PACKAGES, package_versions
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -29,7 +29,7 @@ import numpy as np
 from common.evaluation.environment import parse_machine_lines
 from common.evaluation.stats import AT_ITERATIONS, bootstrap_ci
 from common.evaluation.table import rows_under, runs_matching
-from common.results import RunResults, load_results
+from common.run.results import RunResults, load_results
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Resumable execution of a sweep: each run in its own folder, reused when finished.
 
-A run folder holds what :func:`common.inproc.run_inproc` writes (``results.json``,
+A run folder holds what :func:`common.run.inproc.run_inproc` writes (``results.json``,
 ``curve.png``), the run's configuration (``config.json``, written only once the run has
 finished, so an interrupted run is never mistaken for a finished one), the target's final
 policies (``policies.npz``, for the report's image strips), the learned f and g
@@ -17,18 +17,18 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-from common.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
+from common.run.views.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
 from common.embedding.store import EMBEDDING_FILE
 from common.evaluation import environment
 from common.evaluation.plan import PlannedRun
 from common.evaluation.table import row_results, tabled_run
-from common.experiment import RunConfig
-from common.inproc import run_inproc
-from common.plugins import load_plugins, plugins_digest
-from common.results import RunResults, load_results
-from common.skills import RUN_CODE, code_fingerprint
-from common.tracking import TRACKING_FILE
-from common.versions import RESULT_PACKAGES, package_versions
+from common.run.experiment import RunConfig
+from common.run.inproc import run_inproc
+from common.run.plugins import load_plugins, plugins_digest
+from common.run.results import RunResults, load_results
+from common.run.skills import RUN_CODE, code_fingerprint
+from common.run.views.tracking import TRACKING_FILE
+from common.run.versions import RESULT_PACKAGES, package_versions
 
 Say = Callable[[str], None]
 CONFIG_FILE, RESULTS_FILE, ERROR_FILE = "config.json", "results.json", "error.txt"

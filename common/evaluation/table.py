@@ -42,7 +42,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path, PurePosixPath
 from typing import Any
 
-from common.results import RESULTS_VERSION, RunResults, plot_curves
+from common.run.results import RESULTS_VERSION, RunResults, plot_curves
 
 TABLE_VERSION = 1
 TABLE_FILE = "runs.jsonl"
@@ -124,7 +124,7 @@ def folder_files(row: Row) -> dict[str, Any]:
 
 
 def row_results(row: Row) -> RunResults:
-    """The row's run as :class:`~common.results.RunResults` (what ``load_results`` gives)."""
+    """The row's run as :class:`~common.run.results.RunResults` (what ``load_results`` gives)."""
     return RunResults(**{k: row[k] for k in _RESULT_FIELDS})
 
 
@@ -270,7 +270,7 @@ def runs_matching(folder: Path, depth: int, first: str | None = None
 # ----------------------------------------------------------------------------- commands
 
 def write_curves(rows: Sequence[Row], out_dir: Path) -> list[Path]:
-    """Each row's ``curve.png`` as the run drew it (``common.results.save_results``'s plot and
+    """Each row's ``curve.png`` as the run drew it (``common.run.results.save_results``'s plot and
     title), at ``out_dir/<run>/curve.png``; returns the paths."""
     paths = []
     for row in rows:

@@ -35,7 +35,7 @@ from common.evaluation.stats import (
     summarize,
 )
 from common.evaluation.table import runs_matching
-from common.results import RunResults, load_results, plot_curves
+from common.run.results import RunResults, load_results, plot_curves
 
 
 def load_settings(roots: Sequence[Path]) -> dict[str, dict[int, RunResults]]:

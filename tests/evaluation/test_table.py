@@ -11,8 +11,8 @@ from common.evaluation import table
 from common.evaluation.compare import load_runs, recorded_cpu
 from common.evaluation.execute import config_record, finished_results
 from common.evaluation.variants import load_settings
-from common.experiment import RunConfig
-from common.results import RunResults, load_results, save_results
+from common.run.experiment import RunConfig
+from common.run.results import RunResults, load_results, save_results
 
 ROOT = Path(__file__).resolve().parents[2]
 COMMITTED = sorted((ROOT / "docs/results").rglob(table.TABLE_FILE))

@@ -20,7 +20,7 @@ import numpy as np
 
 from common.evaluation.stats import bootstrap_ci
 from common.evaluation.table import runs_matching
-from common.results import load_results
+from common.run.results import load_results
 
 
 def curves(path: Path) -> dict[int, list[float]]:

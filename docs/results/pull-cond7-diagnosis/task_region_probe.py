@@ -10,7 +10,7 @@ root)::
 
 For each seed: the run's embedding (pull's defaults: ``ifs``, time pairing, three members,
 trained on the reach proxy's training conditions), and a ridge probe from f's features of the
-source's reach demos to the source's end effector (as ``common.embedding_quality`` fits it).
+source's reach demos to the source's end effector (as ``common.run.views.embedding_quality`` fits it).
 The probe is then read on states the embedding never saw, per held-out condition of the pull
 task: f's features of the source's pull demos (``f``: the states whose features f̄ the target
 tracks) and g's features of the tendon arm's own pull episodes, those of its skill learned on
@@ -29,7 +29,7 @@ was trained). A diagnostic, not an option of the product: it changes nothing.
 
 from __future__ import annotations
 
-from common.threads import limit_threads
+from common.run.threads import limit_threads
 
 limit_threads()
 
@@ -41,11 +41,11 @@ import numpy as np  # noqa: E402
 from per_condition import reach_on_all_conditions  # noqa: E402  (the script beside this one)
 
 from common.embedding.diagnostics import ridge_probe  # noqa: E402
-from common.embedding_quality import _demo_ee, _demo_states, embedding_quality  # noqa: E402
+from common.run.views.embedding_quality import _demo_ee, _demo_states, embedding_quality  # noqa: E402
 from common.envs import make_env  # noqa: E402
 from common.evaluation.table import tabled_run  # noqa: E402
-from common.experiment import RunConfig  # noqa: E402
-from common.pipeline import (  # noqa: E402
+from common.run.experiment import RunConfig  # noqa: E402
+from common.run.pipeline import (  # noqa: E402
     agent_states,
     learn_embedding,
     proxy_data,
@@ -53,7 +53,7 @@ from common.pipeline import (  # noqa: E402
     skill_spec,
     source_test_skill,
 )
-from common.skills import Skill, heldout_rollouts, learn_skill  # noqa: E402
+from common.run.skills import Skill, heldout_rollouts, learn_skill  # noqa: E402
 
 SWING = 40  # steps of the shaped cost's via-point window (0.4 of T = 100)
 MATCH = 0.02  # m: end effectors this close count as the same place
