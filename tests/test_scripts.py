@@ -11,7 +11,7 @@ import pytest
 from common.run import experiment, inproc, pipeline
 from common.run.experiment import RunConfig
 from common.run.results import load_results
-from common.run.scripts import patch_embedding_config, run_patched, run_script, script_command
+from common.run.scripts import run_patched, run_script, script_command
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPTS = sorted(p for p in (ROOT / "docs/results").glob("*/run.py"))
@@ -71,11 +71,11 @@ def test_run_patched_checks_the_options_against_what_the_patch_registered(monkey
     assert [cfg.proxy_tasks for cfg in seen] == [("reachvia",)]
 
 
-def test_patch_embedding_config_changes_the_products_settings_and_keeps_the_rest(monkeypatch):
-    monkeypatch.setattr(pipeline, "embedding_config", pipeline.embedding_config)  # restored after
+def test_change_embedding_config_changes_the_products_settings_and_keeps_the_rest(monkeypatch):
+    monkeypatch.setattr(pipeline, "_EMBEDDING_CHANGES", [])  # restored after
     cfg = RunConfig(experiment="pull")
     before = pipeline.embedding_config(cfg)
-    patch_embedding_config(lambda c: replace(c, ifs=replace(c.ifs, feature_dim=3)))
+    pipeline.change_embedding_config(lambda c: replace(c, ifs=replace(c.ifs, feature_dim=3)))
     after = pipeline.embedding_config(cfg)
     assert after.ifs.feature_dim == 3 != before.ifs.feature_dim
     assert after == replace(before, ifs=replace(before.ifs, feature_dim=3))

@@ -96,17 +96,31 @@ def proxy_data(cfg: RunConfig, source: Mapping[str, Skill], target: Mapping[str,
                      cfg.spec.source_robot, cfg.spec.target_robot)
 
 
+EmbeddingChange = Callable[[EmbeddingConfig], EmbeddingConfig]
+_EMBEDDING_CHANGES: list[EmbeddingChange] = []
+
+
+def change_embedding_config(change: EmbeddingChange) -> None:
+    """Make this process's runs fit their method with ``change(c)`` of the settings ``c`` that
+    :func:`embedding_config` gives: the one way a study script (docs/results) tries a setting
+    that has no option. The product itself never calls it."""
+    _EMBEDDING_CHANGES.append(change)
+
+
 def embedding_config(cfg: RunConfig) -> EmbeddingConfig:
     """Method settings of this run: epochs from the options, the number of ensemble members,
-    the velocities' weight in the input, the canonical directions CCA and KCCA keep. DTW's
-    rounds are :func:`learn_embedding`'s, for every method alike, so each fit trains on the
-    pairs it is given."""
+    the velocities' weight in the input, the canonical directions CCA and KCCA keep (then any
+    study's :func:`change_embedding_config`). DTW's rounds are :func:`learn_embedding`'s, for
+    every method alike, so each fit trains on the pairs it is given."""
     base = EmbeddingConfig()
-    return replace(base, ifs=IFSConfig(epochs=cfg.embedding_epochs),
-                   direct=replace(base.direct, epochs=cfg.embedding_epochs),
-                   cca=replace(base.cca, feature_dim=cfg.canonical_directions),
-                   kcca=replace(base.kcca, feature_dim=cfg.canonical_directions),
-                   members=cfg.members, velocity_weight=cfg.velocities)
+    config = replace(base, ifs=IFSConfig(epochs=cfg.embedding_epochs),
+                     direct=replace(base.direct, epochs=cfg.embedding_epochs),
+                     cca=replace(base.cca, feature_dim=cfg.canonical_directions),
+                     kcca=replace(base.kcca, feature_dim=cfg.canonical_directions),
+                     members=cfg.members, velocity_weight=cfg.velocities)
+    for change in _EMBEDDING_CHANGES:
+        config = change(config)
+    return config
 
 
 def learn_embedding(cfg: RunConfig, data: ProxyData, say: Say = _quiet) -> FitResult:

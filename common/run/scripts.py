@@ -1,6 +1,7 @@
-"""Glue for the experiment scripts of ``docs/results/``: each patches one piece of the product in
-its own process, then runs the experiment as ``run_local.py --inproc`` does, with its own
-command line recorded in ``results.json`` so that the run can be made again."""
+"""Glue for the experiment scripts of ``docs/results/``: each changes one piece of the product
+in its own process (a setting with no option: :func:`common.run.pipeline.change_embedding_config`),
+then runs the experiment as ``run_local.py --inproc`` does, with its own command line recorded
+in ``results.json`` so that the run can be made again."""
 
 from __future__ import annotations
 
@@ -10,8 +11,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from common.embedding.factory import EmbeddingConfig
-from common.run import inproc, pipeline
+from common.run import inproc
 from common.run.experiment import RunConfig, add_run_args, parse_run_args, run_config_from_args
 from common.run.results import RunResults
 
@@ -29,17 +29,6 @@ def run_script(cfg: RunConfig, script: str | Path) -> RunResults:
     ``__file__``) invoked with this process's arguments."""
     return inproc.run_inproc(cfg, say=lambda msg: print(msg, flush=True),
                              command=script_command(script))
-
-
-def patch_embedding_config(change: Callable[[EmbeddingConfig], EmbeddingConfig]) -> None:
-    """Make this process's runs fit their method with ``change(c)`` of the settings ``c`` the
-    product would give it (:func:`common.run.pipeline.embedding_config`)."""
-    product = pipeline.embedding_config
-
-    def embedding_config(cfg: RunConfig) -> EmbeddingConfig:
-        return change(product(cfg))
-
-    pipeline.embedding_config = embedding_config
 
 
 def run_patched(script: str | Path, description: str,

@@ -24,7 +24,8 @@ import argparse  # noqa: E402
 import sys  # noqa: E402
 from dataclasses import replace  # noqa: E402
 
-from common.run.scripts import patch_embedding_config, run_patched  # noqa: E402
+from common.run.pipeline import change_embedding_config  # noqa: E402
+from common.run.scripts import run_patched  # noqa: E402
 
 
 def _add_args(p: argparse.ArgumentParser) -> None:
@@ -49,7 +50,7 @@ def _patch(ns: argparse.Namespace) -> None:
         change["feature_dim"] = ns.feature_dim
     if ns.hidden is not None:
         change["hidden"] = tuple(ns.hidden)
-    patch_embedding_config(lambda c: replace(c, ifs=replace(c.ifs, **change)))
+    change_embedding_config(lambda c: replace(c, ifs=replace(c.ifs, **change)))
 
 
 def main() -> int:

@@ -36,7 +36,7 @@ import numpy as np  # noqa: E402
 
 from common.run import inproc  # noqa: E402
 from common.run.experiment import ALIGNMENTS, METHODS, RunConfig  # noqa: E402
-from common.run.scripts import patch_embedding_config  # noqa: E402
+from common.run.pipeline import change_embedding_config  # noqa: E402
 
 TUNING_SEEDS = (100, 101, 102, 103, 105, 106, 107, 108, 109)
 ITERATIONS = {"pull": 20, "button": 15}
@@ -47,7 +47,7 @@ def _install(ilqg: dict, ifs: dict) -> None:
     (a worker's initializer: once per process, so the patches never stack)."""
     target_config = RunConfig.ilqg
     RunConfig.ilqg = lambda self, env: replace(target_config(self, env), **ilqg)
-    patch_embedding_config(lambda c: replace(c, ifs=replace(c.ifs, **ifs)))
+    change_embedding_config(lambda c: replace(c, ifs=replace(c.ifs, **ifs)))
 
 
 @dataclass(frozen=True)
