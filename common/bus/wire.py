@@ -1,7 +1,7 @@
 """The wire schema: every message that crosses Zenoh, and its msgpack codec.
 
 This is the one module that knows how messages look on the wire, so that a client in any
-language can join by reading it (and the README). Each message kind is a frozen dataclass;
+language can join by reading it (and docs/services.md). Each message kind is a frozen dataclass;
 a table of field specs per kind drives both `encode` and `decode`, which validate the same
 rules on both sides: the sender learns of a bad message before it leaves, the receiver never
 trusts what arrives. How one field is checked (dtypes, shapes, limits) is in
