@@ -118,6 +118,7 @@ def inproc_run(tmp_path_factory):
     return root / "out", root / "c", printed.getvalue()
 
 
+@pytest.mark.slow
 def test_run_local_inproc_writes_them_after_its_last_iteration(inproc_run):
     folder, _, out = inproc_run
     assert (f"wrote {folder / POLICIES_FILE}, {folder / GIF_FILE}, {folder / TRACKING_FILE}"
@@ -129,6 +130,7 @@ def test_run_local_inproc_writes_them_after_its_last_iteration(inproc_run):
     assert sorted(load_policies(folder / POLICIES_FILE)) == sorted(env.test_conditions)
 
 
+@pytest.mark.slow
 def test_tracking_measures_the_distance_along_the_policys_own_episode(inproc_run):
     from common.embedding.store import EMBEDDING_FILE, load_embedding
     from common.tracking import feature_distances

@@ -56,6 +56,7 @@ def test_the_launcher_passes_the_plugins_to_its_services():
     assert "--plugins" not in run_config_argv(RunConfig())
 
 
+@pytest.mark.slow
 def test_an_unknown_experiment_without_its_plugin_is_refused():
     with Child(["run_local.py", "--inproc", "--experiment", "late_reach"]) as child:
         assert child.wait(60) == 2
@@ -93,6 +94,7 @@ def test_a_learner_refits_rather_than_serve_a_fit_made_by_other_plugin_code(tmp_
     assert before["code"] == after["code"] and before["plugins"] != after["plugins"]
 
 
+@pytest.mark.slow
 def test_ilqg_alone_learns_a_plugin_task(tmp_path):
     argv = ["-m", "common.trajopt.experiment", "--plugins", EXAMPLE, "--robot", "arm4",
             "--task", "late_reach", "--cost", "sparse", "--iterations", "1", "--seeds", "0",
@@ -103,6 +105,7 @@ def test_ilqg_alone_learns_a_plugin_task(tmp_path):
     assert len(payload["per_seed"]["0"]["logs"]) == 1
 
 
+@pytest.mark.slow
 def test_the_robot_example_registers_a_five_link_arm():
     code = ("from common.plugins import load_plugins; load_plugins(['docs/examples/arm5.py']); "
             "from common.envs import make_env; from common.experiment import RunConfig; "
@@ -113,6 +116,7 @@ def test_the_robot_example_registers_a_five_link_arm():
         assert "dims 10 5 arm5" in child.transcript()   # 5 angles + 5 velocities; 5 motors
 
 
+@pytest.mark.slow
 def test_help_lists_what_the_plugins_register():
     with Child(["run_local.py", "--plugins", "docs/examples/arm5.py", METHOD_EXAMPLE,
                 "--help"]) as child:

@@ -82,6 +82,7 @@ def test_patch_embedding_config_changes_the_products_settings_and_keeps_the_rest
     assert after.members == before.members == 3     # pull's own settings still come through
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.parent.name)
 def test_every_experiment_script_starts_and_explains_itself(script):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}   # this checkout's code, installed or not
@@ -120,6 +121,7 @@ def _short_run(name: str, options: list[str], out: Path,
                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(RUNS_HERE))
 def test_each_runnable_script_makes_a_short_run(name, tmp_path_factory):
     """A script that only explains itself can still fail at its first run (two did, when the
@@ -132,6 +134,7 @@ def test_each_runnable_script_makes_a_short_run(name, tmp_path_factory):
     assert results.command.startswith(f"python docs/results/{name}/run.py ")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(OLD_CODE_ONLY))
 def test_each_old_code_script_stops_and_names_the_commit_to_check_out(name, tmp_path_factory):
     out = tmp_path_factory.mktemp(name)

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from common.skills import SkillSpec, _save, learn_skill
 
@@ -20,6 +21,7 @@ def _entries(cache: Path) -> list[str]:
     return sorted(p.name for p in cache.iterdir())
 
 
+@pytest.mark.slow
 def test_two_processes_learning_one_skill_leave_one_whole_entry(tmp_path):
     root = Path(__file__).resolve().parent.parent
     procs = [subprocess.Popen([sys.executable, "-c", LEARN, str(tmp_path)], cwd=root,

@@ -44,6 +44,7 @@ print(seen)
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("module", ["common.trajopt.experiment"])
 def test_a_command_module_limits_threads_before_numpy_loads(module):
     env = {k: v for k, v in os.environ.items() if k not in ONE_THREAD}

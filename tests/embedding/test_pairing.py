@@ -96,6 +96,7 @@ def test_dtw_min_gain_keeps_the_alignment_unless_dtw_gains_enough():
         dtw_repair(data, start, same, same, min_gain=1.0)
 
 
+@pytest.mark.slow
 def test_the_shared_em_refits_the_whole_ensemble_from_scratch_on_its_final_pairs():
     """fit_embedding_em, every method's DTW: the pairing is found in the whole ensemble's
     space, and the embedding handed on is a fresh fit (same seeds) on the final pairs; it

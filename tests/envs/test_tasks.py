@@ -27,6 +27,7 @@ SCRIPTED_FLOOR = {("arm3", "reach"): 8, ("arm4", "reach"): 8, ("tendon3", "reach
                   ("arm3", "peg"): 8, ("arm4", "peg"): 8}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pair", TEST_PAIRS, ids=lambda p: f"{p[0]}-{p[1]}")
 @pytest.mark.parametrize("kind", sorted(EXPLORATION))
 def test_exploration_rarely_succeeds_on_test_tasks(pair, kind):

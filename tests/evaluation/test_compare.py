@@ -5,6 +5,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from common.evaluation.compare import compare_reports, cpu_difference, main, recorded_cpu
 from common.evaluation.environment import machine, machine_lines, parse_machine_lines
@@ -38,6 +39,7 @@ def test_a_rerun_shifted_on_every_seed_is_caught(tmp_path):
     assert main([str(ref), str(new)]) == 1
 
 
+@pytest.mark.slow
 def test_one_miss_against_a_reference_all_at_one_agrees_within_noise(tmp_path):
     """Every reference seed at 1.00 gives an interval of width 0; one rerun seed a little
     lower is noise, not a failure to reproduce. Every seed lower is not."""

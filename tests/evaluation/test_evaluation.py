@@ -91,6 +91,7 @@ def report(tmp_path_factory):
     return root / "report", args
 
 
+@pytest.mark.slow
 def test_report_has_its_files_and_columns(report):
     out, _ = report
     for name in ("report.md", "table.md", "table.csv", "figure_time.png", "strips.png"):
@@ -142,6 +143,7 @@ def test_schedule_in_words_counts_iterations_from_one():
     assert describe_schedule(AlphaSchedule(10.0, 5.0, 12)) == "α = 10 for iterations 1–12, then 5"
 
 
+@pytest.mark.slow
 def test_a_second_run_reuses_finished_runs(report):
     out, args = report
     before = {p: p.stat().st_mtime_ns for p in out.glob("runs/*/seed*/results.json")}
@@ -150,6 +152,7 @@ def test_a_second_run_reuses_finished_runs(report):
     assert {p: p.stat().st_mtime_ns for p in before} == before
 
 
+@pytest.mark.slow
 def test_report_only_keeps_strips_whose_policies_are_gone(report, tmp_path):
     """A fresh clone has the runs but not their policies.npz: --report-only must not redraw
     the committed strips with rows missing."""
@@ -165,6 +168,7 @@ def test_report_only_keeps_strips_whose_policies_are_gone(report, tmp_path):
     assert "![strips](strips.png)" in (clone / "report.md").read_text()
 
 
+@pytest.mark.slow
 def test_a_changed_configuration_is_not_reused(report, monkeypatch):
     out, args = report
     from common.evaluation.cli import parse_args, sweep_from_args
@@ -181,6 +185,7 @@ def test_a_changed_configuration_is_not_reused(report, monkeypatch):
     assert finished_results(run.cfg) is None, "a run made under another MuJoCo was reused"
 
 
+@pytest.mark.slow
 def test_a_run_record_gives_back_its_configuration(report):
     out, args = report
     from common.evaluation.cli import parse_args, sweep_from_args
@@ -194,6 +199,7 @@ def test_a_run_record_gives_back_its_configuration(report):
         assert (cfg.out, cfg.cache, cfg.seed) == (Path(run.cfg.out), run.cfg.cache, run.cfg.seed)
 
 
+@pytest.mark.slow
 def test_episodes_command_renders_a_sweep_runs_gif(report, tmp_path, capsys):
     from PIL import Image
 
@@ -214,6 +220,7 @@ def test_episodes_command_renders_a_sweep_runs_gif(report, tmp_path, capsys):
     assert "holds no policies.npz" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_episodes_command_names_a_missing_plugin_and_goes_on(report, tmp_path, capsys):
     from common.evaluation.episodes import main as episodes
 

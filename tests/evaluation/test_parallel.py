@@ -26,6 +26,7 @@ def _runs(out: Path) -> dict[str, dict]:
             for p in sorted(out.glob("runs/*/seed*/results.json"))}
 
 
+@pytest.mark.slow
 def test_two_workers_make_the_runs_one_process_makes(tmp_path, capsys):
     one = [*TINY, "--out", str(tmp_path / "one"), "--cache", str(tmp_path / "c1")]
     two = [*TINY, "--out", str(tmp_path / "two"), "--cache", str(tmp_path / "c2"), "--jobs", "2"]
@@ -54,6 +55,7 @@ def test_a_run_that_failed_is_collected_as_failed(tmp_path):
     assert statuses == ["failed", *["missing"] * (len(runs) - 1)]
 
 
+@pytest.mark.slow
 def test_a_worker_that_fails_fails_the_sweep_and_its_runs_are_missing(tmp_path, capfd):
     plugin = tmp_path / "fails_in_workers.py"
     plugin.write_text("import sys\n"

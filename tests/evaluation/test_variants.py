@@ -63,6 +63,7 @@ def test_plot_draws_the_curves_of_the_settings_shown(tmp_path: Path) -> None:
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 5000
 
 
+@pytest.mark.slow
 def test_seeds_keeps_only_the_named_seeds_and_refuses_an_unknown_one(tmp_path: Path,
                                                                     capsys) -> None:
     for seed, level in ((0, 0.0), (1, 0.5), (2, 1.0)):

@@ -21,6 +21,7 @@ def cache(tmp_path_factory):
     return tmp_path_factory.mktemp("skills")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", METHODS)
 def test_every_method_runs_a_short_transfer(method, cache, tmp_path):
     cfg = RunConfig(method=method, out=tmp_path, cache=cache, **TINY)
@@ -41,6 +42,7 @@ def test_every_method_runs_a_short_transfer(method, cache, tmp_path):
         assert data["extra"]["pairing"] == {"version": 0, "mean_step_offset": 0.0}  # time pairs
 
 
+@pytest.mark.slow
 def test_skills_are_cached_and_dtw_repairs(cache, tmp_path):
     # gain 0: DTW's re-pairing is taken, whatever it gains (on these tiny demos ifs's DTW path
     # is the diagonal, CCA's is not)
@@ -67,6 +69,7 @@ def test_bad_options_name_the_choices():
         RunConfig(experiment="pull", proxies=("peg",))
 
 
+@pytest.mark.slow
 def test_same_seed_same_run(cache, tmp_path):
     """Skills, embedding and target iterations are all seeded: two runs agree exactly."""
     cfg = RunConfig(method="ifs", out=tmp_path / "a", cache=cache, **TINY)
@@ -77,6 +80,7 @@ def test_same_seed_same_run(cache, tmp_path):
     assert c.extra["cost"] != a.extra["cost"]
 
 
+@pytest.mark.slow
 def test_unit_transfer_scale_divides_by_the_feature_spread(cache, tmp_path):
     """With transfer_scale=unit the transfer term is the raw one over the spread of f̄."""
     import numpy as np

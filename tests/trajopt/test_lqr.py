@@ -143,6 +143,7 @@ def test_hopeless_cost_gives_a_clear_error():
         backward(QuadraticCost(Cm, cost.cv, cost.cc), p.dynamics(), unit_policy(T, dX, dU), 1.0)
 
 
+@pytest.mark.slow
 def test_eta_too_large_for_the_backward_pass_caps_the_search():
     # Strongly unstable dynamics: the KL stays far above a small target for every usable η, and
     # at η = 1e16 round-off leaves Q_uu indefinite. The search must stop below that η (it used
@@ -160,6 +161,7 @@ def test_eta_too_large_for_the_backward_pass_caps_the_search():
         assert np.all(np.isfinite(arr))
 
 
+@pytest.mark.slow
 def test_no_usable_eta_keeps_the_previous_policy():
     # The same unstable problem, the search starting at the cap: every backward pass fails, so
     # the update is a zero step (it used to raise and end the run: button tuning seed 109).

@@ -5,9 +5,13 @@ import queue
 import time
 
 import numpy as np
+import pytest
 from _procs import Child
 
 from common import wire
+
+# every test talks through the router subprocess; some start children too
+pytestmark = pytest.mark.slow
 
 ALIVE_CHILD = """
     import sys

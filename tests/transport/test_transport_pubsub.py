@@ -5,9 +5,13 @@ import queue
 import threading
 
 import numpy as np
+import pytest
 from _procs import Child
 
 from common import wire
+
+# every test talks through the router subprocess; one starts a publisher too
+pytestmark = pytest.mark.slow
 
 N_BEFORE, N_AFTER = 250, 250
 

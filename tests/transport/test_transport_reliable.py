@@ -5,9 +5,13 @@ import threading
 from collections import Counter
 
 import numpy as np
+import pytest
 
 from common import wire
 from common.transport import ReliableSender
+
+# every test talks through the router subprocess (tests/transport/conftest.py)
+pytestmark = pytest.mark.slow
 
 PLACEHOLDER = wire.Header("placeholder", "tool", "x", 0)  # send() restamps the header
 

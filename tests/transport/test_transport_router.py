@@ -2,9 +2,13 @@
 
 import signal
 
+import pytest
 from _procs import Child, loopback_endpoint
 
 from common.transport import Bus, ZenohSettings
+
+# every test starts a router subprocess
+pytestmark = pytest.mark.slow
 
 
 def test_router_routes_a_client_and_stops_on_sigterm(run_id: str) -> None:
