@@ -4,13 +4,15 @@ README.md, docs/**/*.md (but of docs/results/ only the README.md files, not the 
 are read for command lines in fenced code blocks and inline code of the forms
 ``python -m <module> ...`` and ``python <script>.py ...``. Each module or script of this repository
 is run once with ``--help`` in a fresh interpreter from the repository root (the worktree's code
-first on the path): it must exit 0 and print something. Commands of other tools (``python -m
-pytest``, ``pip``, ``venv``) are left alone: their module is importable from outside this
-repository. A documented module that does not exist or a script that is not there fails, naming
-the doc files and the lines that mention it.
+first on the path): it must exit 0 and print a usage. A script that does not read its arguments
+runs instead (and writes what it writes) and fails here for printing no usage. Commands of other
+tools (``python -m pytest``, ``pip``, ``venv``) are left alone: their module is importable from
+outside this repository. A documented module that does not exist or a script that is not there
+fails, naming the doc files and the lines that mention it.
 
-The commands start torch and MuJoCo (1-2 s each), two at a time, so the runs are ``slow``; reading
-the docs is not, and a check of the reader itself stays in the fast tier.
+Most commands import torch and MuJoCo (2-5 s each on two shared cores); they run two at a time,
+about a minute in all, so the runs are ``slow``. Reading the docs is not, and the checks of the
+reader itself stay in the fast tier.
 """
 
 from __future__ import annotations
@@ -157,7 +159,9 @@ def test_a_documented_command_answers_help(key, help_results):
     head = f"`{' '.join([_id(key), '--help'])}`, documented at\n  {where}\n"
     assert status is not None, f"{head}did not end in {TIMEOUT_S} s:\n{output[-2000:]}"
     assert status == 0, f"{head}exited {status}:\n{output[-2000:]}"
-    assert output.strip(), f"{head}printed nothing"
+    assert output.strip(), f"{head}printed nothing (does it read its arguments? then it ran)"
+    assert "usage" in output.lower(), \
+        f"{head}printed no usage (does it read its arguments? then it ran):\n{output[-2000:]}"
 
 
 def test_the_docs_document_commands_of_this_repository():
