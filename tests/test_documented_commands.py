@@ -24,7 +24,6 @@ import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from functools import cache
 from pathlib import Path
 
 import pytest
@@ -102,7 +101,6 @@ def is_this_repos(module: str, root: Path = ROOT) -> bool:
     return importlib.util.find_spec(top) is None
 
 
-@cache
 def documented_commands() -> dict[tuple[str, str], tuple[Mention, ...]]:
     """Every module and script of this repository that the docs run, with its mentions."""
     found: dict[tuple[str, str], list[Mention]] = {}
@@ -112,6 +110,16 @@ def documented_commands() -> dict[tuple[str, str], tuple[Mention, ...]]:
             found.setdefault(key, []).extend(mentions)
     return {key: tuple(mentions) for key, mentions in sorted(found.items())
             if key[0] == "script" or is_this_repos(key[1])}
+
+
+def found_in_repo(key: tuple[str, str], root: Path = ROOT) -> bool:
+    """Whether the script's file, or the module's ``.py`` or package ``__main__.py``, is there
+    (read off the paths: nothing is imported)."""
+    kind, name = key
+    if kind == "script":
+        return (root / name).is_file()
+    path = root.joinpath(*name.split("."))
+    return path.with_suffix(".py").is_file() or (path / "__main__.py").is_file()
 
 
 def help_argv(key: tuple[str, str]) -> list[str]:
@@ -164,6 +172,14 @@ def test_a_documented_command_answers_help(key, help_results):
         f"{head}printed no usage (does it read its arguments? then it ran):\n{output[-2000:]}"
 
 
+def test_every_documented_module_and_script_is_in_the_repository():
+    """The quick half of the check above, for the fast tier: a module renamed or a script removed
+    while the docs still name it."""
+    missing = [f"{_id(key)}, documented at\n  " + "\n  ".join(str(m) for m in mentions)
+               for key, mentions in COMMANDS.items() if not found_in_repo(key)]
+    assert not missing, "documented but not in the repository:\n" + "\n".join(missing)
+
+
 def test_the_docs_document_commands_of_this_repository():
     """The reader finds the README's main entry points (so an empty list is not a pass)."""
     assert ("script", "run_local.py") in COMMANDS
@@ -187,6 +203,14 @@ def test_the_reader_finds_commands_in_fences_and_inline_code_only():
                         ("script", "scripts/y.py"), ("-m", "pytest")}
     assert [m.line for m in got[("script", "scripts/y.py")]] == [5]
     assert got[("-m", "pkg.tool")][0].doc == "doc.md"
+
+
+def test_a_module_is_found_as_a_file_or_a_packages_main():
+    assert found_in_repo(("-m", "services.router"))                # services/router.py
+    assert found_in_repo(("-m", "services.embedding_learner"))     # its __main__.py
+    assert found_in_repo(("script", "run_local.py"))
+    assert not found_in_repo(("-m", "services.no_such_service"))
+    assert not found_in_repo(("script", "benchmarks/no_such_benchmark.py"))
 
 
 def test_other_tools_are_not_this_repositorys_but_unknown_names_are():
