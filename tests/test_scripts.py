@@ -82,6 +82,7 @@ def test_change_embedding_config_changes_the_products_settings_and_keeps_the_res
     assert after.members == before.members == 3     # pull's own settings still come through
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.parent.name)
 def test_every_experiment_script_starts_and_explains_itself(script):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}   # this checkout's code, installed or not
@@ -119,6 +120,7 @@ def _short_run(name: str, options: list[str], out: Path,
                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(RUNS_HERE))
 def test_each_runnable_script_makes_a_short_run(name, tmp_path_factory):
     """A script that only explains itself can still fail at its first run (two did, when the
