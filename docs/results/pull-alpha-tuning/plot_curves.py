@@ -1,6 +1,7 @@
 """Draw curves.png: mean success per target iteration of some α schedules (run from the repo root:
 ``python docs/results/pull-alpha-tuning/plot_curves.py``)."""
 
+import argparse
 from pathlib import Path
 
 import matplotlib
@@ -24,6 +25,7 @@ CURVES = [
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for name, label in CURVES:
         runs = load_settings([ROOT])[name]   # the run folders, or the folder's runs.jsonl
