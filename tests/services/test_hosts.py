@@ -43,13 +43,18 @@ def reference(tiny_cfg: RunConfig, tmp_path_factory: pytest.TempPathFactory) -> 
     return run_inproc(cfg, say=lambda _m: None, command="")
 
 
-@pytest.fixture
-def netns() -> Iterator[Netns]:
-    """Namespaces for this test, all deleted afterwards (pass or fail); skips if none can be
-    made here."""
+@pytest.fixture(scope="session")
+def netns_ok() -> None:
+    """Skips the test if network namespaces cannot be made here, with the reason; asked once,
+    and before the tiny run is learned, so that a skip costs nothing."""
     why = netns_unavailable()
     if why:
         pytest.skip(why)
+
+
+@pytest.fixture
+def netns(netns_ok: None) -> Iterator[Netns]:
+    """Namespaces for this test, all deleted afterwards (pass or fail)."""
     with Netns() as net:
         yield net
 
@@ -64,12 +69,13 @@ def _router(stack: contextlib.ExitStack, place: Place, name: str, listen: list[s
 
 
 def _distributed_run(stack: contextlib.ExitStack, cfg: RunConfig, run_id: str, place: Place,
-                     routers: dict[str, str]) -> RunResults:
+                     routers: dict[str, str], late_target: bool = False) -> RunResults:
     """Learner, source and target, each placed by ``place`` and a client of
     ``routers[its name]``; returns the target's results once it is done, after stopping the
-    other two cleanly."""
-    def start(name: str, module: str, *extra: str) -> Child:
-        args = ["-m", module, *service_args(cfg, routers[name], run_id), *extra]
+    other two cleanly. With ``late_target``, a second target started (where the first ran)
+    after the first is done must get the learner's latest weights by query, at once."""
+    def start(name: str, module: str, *extra: str, run: RunConfig = cfg) -> Child:
+        args = ["-m", module, *service_args(run, routers[name], run_id), *extra]
         return stack.enter_context(Child(place(name, args)))
 
     learner = start("learner", "services.embedding_learner", "--data-dir",
@@ -78,6 +84,14 @@ def _distributed_run(stack: contextlib.ExitStack, cfg: RunConfig, run_id: str, p
     target = start("target", "services.target_agent")
     target.expect("target-agent done", START_S + RUN_S)
     assert target.wait(20) == 0, target.transcript()
+    if late_target:
+        version = target.transcript().split("target-agent weights v")[1].split()[0]
+        late = start("target", "services.target_agent",
+                     run=replace(cfg, out=cfg.out.parent / "late"))
+        late.expect("target-agent up", START_S)
+        assert late.expect("target-agent weights v", 10).endswith(f"v{version}")
+        late.signal(signal.SIGTERM)
+        assert late.wait(20) == 0, late.transcript()
     for child in (learner, source):
         child.signal(signal.SIGTERM)
     for child in (learner, source):
@@ -129,36 +143,36 @@ def test_two_peered_routers_on_loopback(run_cfg, run_id, reference) -> None:
 
 def test_two_sites_joined_only_by_their_routers(netns: Netns, run_cfg, run_id,
                                                 reference) -> None:
-    """Site A (10.77.1.0/24: router A, source) and site B (10.77.2.0/24: router B, learner,
+    """Site A (10.77.1.0/24: router A, source, learner) and site B (10.77.2.0/24: router B,
     target) share no network; a point-to-point link (10.77.9.0/30) joins the two routers only,
-    and router B connects to router A across it."""
+    and router B connects to router A across it. Every kind of traffic crosses the routers:
+    proxies and acks both ways, test demos A to B, the target's query for the latest weights
+    B to A's queryable (a late target gets the latest weights), liveliness both ways."""
     netns.lan("site-a")
     netns.host("router-a", "site-a", "10.77.1.1/24")
     netns.host("source", "site-a", "10.77.1.2/24")
+    netns.host("learner", "site-a", "10.77.1.3/24")
     netns.lan("site-b")
     netns.host("router-b", "site-b", "10.77.2.1/24")
-    netns.host("learner", "site-b", "10.77.2.2/24")
-    netns.host("target", "site-b", "10.77.2.3/24")
+    netns.host("target", "site-b", "10.77.2.2/24")
     netns.link("router-a", "10.77.9.1/30", "router-b", "10.77.9.2/30")
-    assert not netns.reaches("source", "10.77.2.1") and not netns.reaches("source", "10.77.9.2")
-    assert not netns.reaches("learner", "10.77.1.1")
-    assert not netns.reaches("target", "10.77.1.1")
+    for a_host in ("source", "learner"):
+        assert not netns.reaches(a_host, "10.77.2.1") and not netns.reaches(a_host, "10.77.9.2")
+    assert not netns.reaches("target", "10.77.1.1") and not netns.reaches("target", "10.77.9.1")
     a_lan, a_wan = f"tcp/10.77.1.1:{PORT}", f"tcp/10.77.9.1:{PORT}"
     b_lan = f"tcp/10.77.2.1:{PORT}"
     with contextlib.ExitStack() as stack:
         router_a = _router(stack, netns.argv, "router-a", [a_lan, a_wan])
         router_b = _router(stack, netns.argv, "router-b", [b_lan], connect=[a_wan])
         got = _distributed_run(stack, run_cfg, run_id, netns.argv,
-                               {"source": a_lan, "learner": b_lan, "target": b_lan})
+                               {"source": a_lan, "learner": a_lan, "target": b_lan},
+                               late_target=True)
         _stop(router_b, router_a)
     _same_curve(got, reference)
 
 
-def test_netns_helper_removes_what_it_made() -> None:
+def test_netns_helper_removes_what_it_made(netns_ok: None) -> None:
     """Every namespace (with its veths and bridge) is gone after the block, even on failure."""
-    why = netns_unavailable()
-    if why:
-        pytest.skip(why)
     made: list[str] = []
     with pytest.raises(RuntimeError, match="boom"), Netns() as net:
         net.lan("lan")
