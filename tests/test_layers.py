@@ -16,7 +16,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 MATHS = ("common.envs", "common.trajopt", "common.embedding", "common.costs", "common.trajectory")
-BASE = ("common", "common.names", "common.lazy")  # modules below every layer (exact names)
+# modules below every layer (exact names)
+BASE = ("common", "common.names", "common.lazy", "common.files")
 RUN, BUS, EVALUATION, SERVICES = "common.run", "common.bus", "common.evaluation", "services"
 MAX_LINES = 450
 
