@@ -2,7 +2,7 @@
 
 A file read back may be truncated (a killed writer, a full disk), garbage, of another format
 or of another version of this code. Every reader goes through :func:`read_npz` or
-:func:`read_json`, which raise :class:`UnreadableFile` (a ValueError naming the path) for all
+:func:`read_json`, which raise :class:`UnreadableFileError` (a ValueError naming the path) for all
 of those, so a caller recovers (relearns, starts over, skips) by catching one error, and
 :data:`UNREADABLE` is what a caller that also checks the content catches.
 
@@ -29,13 +29,13 @@ bad JSON (ValueError), truncated (EOFError, zipfile.BadZipFile), content of anot
 (KeyError, TypeError, AttributeError, IndexError)."""
 
 
-class UnreadableFile(ValueError):
+class UnreadableFileError(ValueError):
     """A file that is missing, truncated, garbage or of another format; says its path."""
 
 
 def read_npz(path: Path) -> dict[str, np.ndarray]:
     """Every array of the ``.npz`` at ``path``, read whole and without pickle;
-    :class:`UnreadableFile` if it cannot be (an object array included)."""
+    :class:`UnreadableFileError` if it cannot be (an object array included)."""
     try:
         f = np.load(path, allow_pickle=False)
         if not isinstance(f, NpzFile):
@@ -43,12 +43,12 @@ def read_npz(path: Path) -> dict[str, np.ndarray]:
         with f:
             return {k: f[k] for k in f.files}
     except UNREADABLE as exc:
-        raise UnreadableFile(f"{path}: unreadable ({type(exc).__name__}: {exc})") from exc
+        raise UnreadableFileError(f"{path}: unreadable ({type(exc).__name__}: {exc})") from exc
 
 
 def read_json(path: Path) -> Any:
-    """The JSON value in ``path``; :class:`UnreadableFile` if it is missing or not JSON."""
+    """The JSON value in ``path``; :class:`UnreadableFileError` if it is missing or not JSON."""
     try:
         return json.loads(Path(path).read_text(encoding="utf-8"))
     except UNREADABLE as exc:
-        raise UnreadableFile(f"{path}: unreadable ({type(exc).__name__}: {exc})") from exc
+        raise UnreadableFileError(f"{path}: unreadable ({type(exc).__name__}: {exc})") from exc

@@ -16,6 +16,7 @@ from common.evaluation.execute import run_sweep
 from common.evaluation.parallel import WORKER_FLAG, run_parallel, seed_groups
 from common.evaluation.plan import DEFAULT_SEEDS, SweepConfig, plan_runs
 from common.evaluation.report import write_report
+from common.run.checks import at_least, checked_type, writable_dir
 from common.run.experiment import (
     ALIGNMENTS,
     EMBEDDING_OPTIONS,
@@ -42,7 +43,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     what.add_argument("--alignments", nargs="+", choices=ALIGNMENTS, default=list(ALIGNMENTS))
     what.add_argument("--ablation", action="store_true",
                       help="also train ifs on each single proxy task (button)")
-    what.add_argument("--seeds", nargs="+", type=int, default=list(DEFAULT_SEEDS), metavar="N",
+    what.add_argument("--seeds", nargs="+", type=checked_type(int, at_least(0), "a seed"),
+                      default=list(DEFAULT_SEEDS), metavar="N",
                       help=f"default {' '.join(map(str, DEFAULT_SEEDS))}")
     add_options(what, RunConfig, ("iterations",))
     add_options(p.add_argument_group("sizes"), RunConfig, SIZE_OPTIONS)
@@ -51,12 +53,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     add_options(p.add_argument_group("the embedding"), RunConfig, EMBEDDING_OPTIONS)
     files = p.add_argument_group("plugins, files and reporting")
     add_plugin_args(files)
-    files.add_argument("--out", type=Path, default=None, metavar="DIR",
+    files.add_argument("--out", type=checked_type(Path, writable_dir, "out"), default=None,
+                       metavar="DIR",
                        help="report folder (default docs/results/<experiment>)")
     add_options(files, RunConfig, ("cache",))
     files.add_argument("--report-only", action="store_true",
                        help="run nothing: report the finished runs of this same sweep")
-    files.add_argument("--jobs", type=int, default=1, metavar="N",
+    files.add_argument("--jobs", type=checked_type(int, at_least(1), "jobs"), default=1,
+                       metavar="N",
                        help="worker processes the seeds are split over (every run of a seed "
                             "in one; the figures are the same for any N; default 1)")
     files.add_argument(WORKER_FLAG, dest="worker_of", default=None, help=argparse.SUPPRESS)

@@ -18,7 +18,8 @@ from common.embedding.normalize import check_velocity_weight
 from common.embedding.pairing import check_min_gain
 from common.envs import PAIRS, ROBOTS, Env, make_env
 from common.names import check_new_name
-from common.run.options import Options, add_options, option
+from common.run.checks import at_least, positive, rule, writable_dir
+from common.run.options import Options, add_options, check_fields, option
 from common.run.plugins import PLUGINS_HELP, add_plugin_args, load_plugins, plugins_in_argv
 from common.trajopt.algorithm import ILQGConfig, check_keep_solved_from
 from common.trajopt.defaults import config_for
@@ -130,12 +131,10 @@ def register_experiment(spec: ExperimentSpec) -> None:
 
 
 def _band(text: str) -> int | None:
-    if text.lower() == "none":
-        return None
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError("the DTW band must be >= 0 or none")
-    return value
+    return None if text.lower() == "none" else int(text)
+
+
+_band.__name__ = "int"   # argparse's "invalid int value" for a word that is neither
 
 
 @dataclass(frozen=True)
@@ -154,21 +153,29 @@ class RunConfig:
     proxies: tuple[str, ...] | None = option(None, "proxy tasks whose pairs train the "
                                              "embedding (default: the experiment's).",
                                              metavar="TASK")
-    seed: int = option(0, "seed of every random draw of the run.", metavar="N")
+    seed: int = option(0, "seed of every random draw of the run.", metavar="N",
+                     check=at_least(0))
     # None: the experiment's own number, set when the config is made (__post_init__)
     iterations: int | None = option(None, "target iterations on the test task.", metavar="N",
                                     default_text=lambda: "the experiment's: " + ", ".join(
-                                        f"{e.name} {e.iterations}" for e in EXPERIMENTS.values()))
+                                        f"{e.name} {e.iterations}" for e in EXPERIMENTS.values()),
+                                    check=at_least(1))
     skill_iterations: int = option(15, "iLQG iterations of every known skill (proxies, source "
-                                   "test skill).", metavar="N")
-    samples: int = option(5, "target episodes per condition per iteration.", metavar="N")
-    T: int = option(100, "steps per episode (dt = 0.05 s each).", metavar="N")
+                                   "test skill).", metavar="N", check=at_least(1))
+    # iLQG fits the dynamics to the samples: at least two, of at least one transition each
+    samples: int = option(5, "target episodes per condition per iteration, at least 2.",
+                          metavar="N", check=at_least(2))
+    T: int = option(100, "steps per episode (dt = 0.05 s each), at least 2.", metavar="N",
+                    check=at_least(2))
     alpha: float | None = option(None, "transfer weight α; given alone, constant (default: the "
-                                 "experiment's schedule).", metavar="A")
+                                 "experiment's schedule).", metavar="A",
+                                 check=positive)
     late_alpha: float | None = option(None, "α from iteration decay_from on (default: the "
-                                      "experiment's; none if alpha is given).", metavar="A")
+                                      "experiment's; none if alpha is given).", metavar="A",
+                                      check=at_least(0))
     decay_from: int | None = option(None, "the 0-based target iteration where α becomes "
-                                    "late_alpha (default: the experiment's).", metavar="I")
+                                    "late_alpha (default: the experiment's).", metavar="I",
+                                    check=at_least(0))
     transfer_scale: str = option(
         "unit", "unit divides the transfer cost by the spread of the source's feature targets "
         "(their total variance over steps and conditions), so that alpha means the same for "
@@ -176,42 +183,45 @@ class RunConfig:
         choices=TRANSFER_SCALES)
     dtw_rounds: int = option(3, "DTW re-pairing rounds when alignment is dtw, each followed by "
                              "a refit of the method from scratch on the new pairs (every method "
-                             "alike: common.embedding.fit_embedding_em).", metavar="N")
+                             "alike: common.embedding.fit_embedding_em).", metavar="N",
+                             check=at_least(0))
     dtw_band: int | None = option(None, "half-width in steps of the Sakoe-Chiba band that keeps "
                                   "the DTW re-pairing near the diagonal (none: unconstrained).",
-                                  metavar="STEPS|none", parse=_band, default_text="none")
+                                  metavar="STEPS|none", parse=_band, default_text="none",
+                                  check=at_least(0))
     dtw_min_gain: float = option(
         0.1, "a trajectory pair keeps its alignment unless DTW's re-pairing lowers its summed "
         "feature distance by more than this fraction, in [0, 1), and a re-pairing that changes "
         "nothing ends the DTW rounds (0: DTW's always; 0.1 was chosen on tuning seeds: "
-        "docs/results/dtw-min-gain).", metavar="G")
+        "docs/results/dtw-min-gain).", metavar="G", check=rule(check_min_gain))
     embedding_epochs: int = option(200, "training epochs of the learned embedding (ifs, "
-                                   "direct).", metavar="N")
+                                   "direct).", metavar="N", check=at_least(1))
     embedding_members: int | None = option(
         None, "fits of the method (seeds seed + 1000·k) whose mean transfer cost guides the "
         "target, an ensemble.", metavar="K", default_text=lambda: _per_experiment(
-            "embedding_members"))
+            "embedding_members"), check=at_least(1))
     velocity_weight: float | None = option(
         None, "scale, in (0, 1], of the velocity half of each agent state relative to the "
         "positions' after the embedding's per-dimension normalisation.", metavar="W",
-        default_text=lambda: _per_experiment("velocity_weight"))
+        default_text=lambda: _per_experiment("velocity_weight"),
+        check=rule(check_velocity_weight))
     cca_dim: int | None = option(
         None, "canonical directions that cca and kcca-* keep, the most correlated first "
         "(default: all of them, min(d_S, d_T), 6 on both experiments; the paper does not say; "
         "other methods ignore it, but for those a plugin registers reads_cca_dim). cca keeps "
         "at most min(d_S, d_T); a kernel CCA has as many directions as its subsample of pairs, "
-        "so kcca-* keep what is asked.", metavar="K")
+        "so kcca-* keep what is asked.", metavar="K", check=at_least(1))
     keep_solved_from: int | None = option(
         None, "from this target iteration on (1-based), a test condition whose samples all "
         "succeeded and then not all goes back to the policy that solved it, with half the step "
         "(common.trajopt.ILQGConfig.keep_solved_from; default: off; 8 measured on pull in "
         "docs/results/pull-keep-solved: +0.05 at iteration 15 on tuning seeds, not adopted by "
-        "its rule).", metavar="K")
+        "its rule).", metavar="K", check=rule(check_keep_solved_from))
     plugins: tuple[str, ...] = option((), PLUGINS_HELP, metavar="MODULE_OR_FILE")
     out: Path = option(Path("runs/latest"), "output folder for results.json and curve.png.",
-                       metavar="DIR")
+                       metavar="DIR", check=writable_dir)
     cache: Path = option(Path("runs/cache"), "folder caching learned skills across runs.",
-                         metavar="DIR")
+                         metavar="DIR", check=writable_dir)
 
     def __post_init__(self) -> None:
         load_plugins(self.plugins)   # what they register is what the rest is checked against
@@ -223,16 +233,7 @@ class RunConfig:
         _choose("transfer scale", self.transfer_scale, TRANSFER_SCALES)
         for p in self.proxies or ():
             _choose("proxy", p, self.spec.proxies)
-        if self.decay_from is not None and self.decay_from < 0:
-            raise ValueError(f"decay_from must be >= 0, got {self.decay_from}")
-        if self.embedding_members is not None and self.embedding_members < 1:
-            raise ValueError(f"embedding_members must be >= 1, got {self.embedding_members}")
-        if self.cca_dim is not None and self.cca_dim < 1:
-            raise ValueError(f"cca_dim must be >= 1, got {self.cca_dim}")
-        check_keep_solved_from(self.keep_solved_from)
-        check_min_gain(self.dtw_min_gain)
-        if self.velocity_weight is not None:
-            check_velocity_weight(self.velocity_weight)
+        check_fields(self)   # each option's declared check: the command line's rules
 
     @property
     def spec(self) -> ExperimentSpec:
@@ -325,9 +326,15 @@ def add_run_args(parser: argparse.ArgumentParser) -> None:
 def parse_run_args(parser: argparse.ArgumentParser,
                    argv: list[str] | None = None) -> argparse.Namespace:
     """``parser.parse_args(argv)`` after importing the plugins ``argv`` names, so that an
-    experiment they register is a valid ``--experiment``."""
+    experiment they register is a valid ``--experiment``; the options together must make a
+    RunConfig (e.g. a proxy of the experiment), else argparse's ``error:`` and exit 2."""
     load_plugins(plugins_in_argv(argv))
-    return parser.parse_args(argv)
+    ns = parser.parse_args(argv)
+    try:
+        run_config_from_args(ns)
+    except ValueError as exc:
+        parser.error(str(exc))
+    return ns
 
 
 def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
