@@ -9,13 +9,13 @@ can be loaded again without pickle.
 from __future__ import annotations
 
 import json
-import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
 from common.embedding.embedding import Embedding, embedding_from_params
+from common.files import UnreadableFileError, read_npz
 
 F_PARTS = ("norm_S", "map_S")
 """f's parameters: the source's normaliser and map."""
@@ -72,16 +72,25 @@ def save_embedding(emb: Embedding, path: Path) -> Path:
 
 
 def load_embedding(path: Path) -> Embedding:
-    """The embedding :func:`save_embedding` wrote (read without pickle); ValueError if the file
-    is not one, or of another format."""
+    """The embedding :func:`save_embedding` wrote (read without pickle); ValueError
+    (``common.files.UnreadableFileError``) if the file is missing, truncated, not one, or of
+    another format."""
     try:
-        with np.load(path, allow_pickle=False) as f:
-            arrays = {k: f[k] for k in f.files}
-    except (ValueError, zipfile.BadZipFile) as exc:
-        raise ValueError(f"{path}: not an embedding file ({exc})") from exc
+        arrays = read_npz(path)
+    except UnreadableFileError as exc:
+        raise UnreadableFileError(f"{path}: not an embedding file ({exc.__cause__})") from exc
     if _META not in arrays or _FORMAT not in arrays:
-        raise ValueError(f"{path}: not an embedding file (no {_META} or {_FORMAT})")
-    if int(arrays.pop(_FORMAT)) != FILE_FORMAT:
-        raise ValueError(f"{path}: embedding file format is not {FILE_FORMAT}")
-    meta = json.loads(str(arrays.pop(_META)))
-    return embedding_from_flat(arrays, meta, str(path))
+        raise UnreadableFileError(f"{path}: not an embedding file (no {_META} or {_FORMAT})")
+    try:
+        version, meta = int(arrays.pop(_FORMAT)), json.loads(str(arrays.pop(_META)))
+    except (TypeError, ValueError) as exc:
+        raise UnreadableFileError(f"{path}: not an embedding file ({exc})") from exc
+    if version != FILE_FORMAT:
+        raise UnreadableFileError(f"{path}: embedding file format {version}, this code reads "
+                                  f"{FILE_FORMAT}")
+    if not isinstance(meta, dict):
+        raise UnreadableFileError(f"{path}: not an embedding file (its metadata is no mapping)")
+    try:
+        return embedding_from_flat(arrays, meta, str(path))
+    except ValueError as exc:
+        raise UnreadableFileError(str(exc)) from exc

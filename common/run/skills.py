@@ -11,12 +11,16 @@ A cache entry is a folder named by a hash of the :class:`SkillSpec`; it holds ``
 (the trajectories), ``policies.npz`` (the chosen linear-Gaussian policies; both read without
 pickle) and ``skill.json`` (the spec, the per-iteration success and cost, the iteration each
 condition's demos come from). ``policies.npz`` is written last and marks a complete entry.
+An entry that does not read back (truncated, garbage, another format) is said, put aside and
+learned again: a bad cache costs time, never the run.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import logging
+import os
 import shutil
 import tempfile
 import time
@@ -28,6 +32,7 @@ import numpy as np
 
 from common.envs import ROBOTS, TASKS, make_env
 from common.envs.model import model_digest
+from common.files import UNREADABLE, UnreadableFileError, read_json, read_npz
 from common.run.fingerprint import code_fingerprint
 from common.run.versions import SKILL_PACKAGES, package_versions
 from common.trajectory import Trajectory
@@ -38,6 +43,7 @@ from common.trajopt.policy import LinearGaussianPolicy
 from common.trajopt.sampling import sample_condition
 
 SKILL_FORMAT = 3
+log = logging.getLogger("common.run.skills")
 
 
 @dataclass(frozen=True)
@@ -107,9 +113,14 @@ def learn_skill(spec: SkillSpec, cache_dir: Path | None = None,
                 progress: Callable[[str], None] | None = None) -> Skill:
     """Train the skill (or load it from ``cache_dir`` when the same spec ran before)."""
     entry = None if cache_dir is None else Path(cache_dir) / spec.entry_name()
-    if entry is not None and (entry / "policies.npz").is_file():
-        return _load(entry, spec)
     say = progress or (lambda _msg: None)
+    if entry is not None and (entry / "policies.npz").is_file():
+        try:
+            return _load(entry, spec)
+        except UNREADABLE as exc:
+            _put_aside(entry)
+            log.warning("skill cache entry %s is unreadable (%s): learning it again", entry, exc)
+            say(f"skill cache entry {entry} is unreadable ({exc}): learning it again")
     env = make_env(spec.robot, spec.task, T=spec.T)
     base = config_for(env) if spec.ilqg is None else spec.ilqg
     opt = ILQG(env, spec.conditions, replace(base, seed=spec.seed))
@@ -229,14 +240,42 @@ def _write_entry(entry: Path, skill: Skill) -> None:
     save_policies(entry / "policies.npz", skill.policies)
 
 
+def cached_skill(spec: SkillSpec, cache_dir: Path) -> Skill | None:
+    """The skill ``cache_dir`` holds for ``spec`` (never learned here); None if it holds none,
+    or only an unreadable entry (said in the log; :func:`learn_skill` replaces it)."""
+    entry = Path(cache_dir) / spec.entry_name()
+    if not (entry / "policies.npz").is_file():
+        return None   # policies.npz is written last: no entry, or a partial one
+    try:
+        return _load(entry, spec)
+    except UNREADABLE as exc:
+        log.warning("skill cache entry %s is unreadable (%s)", entry, exc)
+        return None
+
+
+def _put_aside(entry: Path) -> None:
+    """Drop an unreadable entry: renamed first (atomic: a process reading it meanwhile sees a
+    whole entry or none), then removed."""
+    aside = entry.with_name(f".{entry.name}.unreadable-{os.getpid()}")
+    try:
+        entry.rename(aside)
+    except OSError:   # gone already (another process put it aside)
+        return
+    shutil.rmtree(aside, ignore_errors=True)
+
+
 def _load(entry: Path, spec: SkillSpec) -> Skill:
-    meta = json.loads((entry / "skill.json").read_text())
-    with np.load(entry / "demos.npz", allow_pickle=False) as f:
-        if int(f["format"]) != SKILL_FORMAT:
-            raise ValueError(f"{entry}: skill format {int(f['format'])}, expected {SKILL_FORMAT}")
-        X = {m: f[f"X{m}"] for m in spec.conditions}
-        U = {m: f[f"U{m}"] for m in spec.conditions}
-        ok = {m: f[f"ok{m}"].astype(bool) for m in spec.conditions}
+    """The entry's skill; UnreadableFileError or another of ``UNREADABLE`` if a file of it is
+    missing, truncated, garbage, of another format, or does not fit ``spec``."""
+    meta, demos = read_json(entry / "skill.json"), read_npz(entry / "demos.npz")
+    version = int(demos["format"]) if "format" in demos else None
+    if version != SKILL_FORMAT or meta.get("format") != SKILL_FORMAT:
+        raise UnreadableFileError(f"{entry}: skill format {version}, expected {SKILL_FORMAT}")
+    X = {m: demos[f"X{m}"] for m in spec.conditions}
+    U = {m: demos[f"U{m}"] for m in spec.conditions}
+    ok = {m: demos[f"ok{m}"].astype(bool) for m in spec.conditions}
+    policies = load_policies(entry / "policies.npz")
+    if any(m not in policies for m in spec.conditions):
+        raise UnreadableFileError(f"{entry}: policies.npz lacks a condition of {spec.conditions}")
     return Skill(spec, X, U, ok, tuple(meta["success_curve"]), tuple(meta["cost_curve"]),
-                 load_policies(entry / "policies.npz"),
-                 {int(m): int(i) for m, i in meta["demo_iterations"].items()})
+                 policies, {int(m): int(i) for m, i in meta["demo_iterations"].items()})

@@ -4,17 +4,20 @@ A checkpoint holds what a restart needs to continue exactly where it stopped: ev
 policy, ``η`` and step multiplier, the last iteration's policy, dynamics and cost model (for the
 step adaptation), the policy that solved it in the last iteration (``keep_solved_from``), the
 iteration index, and optionally the dynamics prior's sample buffer and mixture. Files are read
-with ``np.load(allow_pickle=False)`` and refused on a version mismatch.
+with ``np.load(allow_pickle=False)`` (``common.files.read_npz``); a file that is missing,
+truncated, garbage, of another kind or version, or lacks an array raises
+``common.files.UnreadableFileError`` (a ValueError) naming its path.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from common.files import UNREADABLE, UnreadableFileError, read_npz
 from common.trajopt.algorithm import ILQG, ConditionState, ILQGConfig, PreviousUpdate
 from common.trajopt.dynamics import LinearDynamics
 from common.trajopt.gmm import GMM
@@ -57,15 +60,25 @@ def _header(kind: str) -> dict[str, np.ndarray]:
 
 
 def _open(path: Path, kind: str) -> dict[str, np.ndarray]:
-    with np.load(path, allow_pickle=False) as f:
-        data = {k: f[k] for k in f.files}
+    data = read_npz(path)
     version = int(data["format_version"]) if "format_version" in data else None
     if version != FORMAT_VERSION:
-        raise ValueError(f"{path}: trajopt file format version {version}, this code reads "
-                         f"version {FORMAT_VERSION}")
-    if str(data["kind"]) != kind:
-        raise ValueError(f"{path}: holds {str(data['kind'])!r}, expected {kind!r}")
+        raise UnreadableFileError(f"{path}: trajopt file format version {version}, this code "
+                                  f"reads version {FORMAT_VERSION}")
+    if str(data.get("kind")) != kind:
+        raise UnreadableFileError(f"{path}: holds {str(data.get('kind'))!r}, expected {kind!r}")
     return data
+
+
+def _read(path: Path, kind: str, build: Callable[[dict[str, np.ndarray]], object]) -> object:
+    """``build`` of the arrays of ``path``; an array missing or of the wrong shape is
+    :class:`UnreadableFileError` too."""
+    data = _open(Path(path), kind)
+    try:
+        return build(data)
+    except UNREADABLE as exc:
+        raise UnreadableFileError(f"{path}: not a whole {kind} file ({type(exc).__name__}: "
+                                  f"{exc})") from exc
 
 
 def save_policies(path: Path, policies: Mapping[int, LinearGaussianPolicy]) -> None:
@@ -79,9 +92,8 @@ def save_policies(path: Path, policies: Mapping[int, LinearGaussianPolicy]) -> N
 
 def load_policies(path: Path) -> dict[int, LinearGaussianPolicy]:
     """Read what :func:`save_policies` wrote."""
-    data = _open(Path(path), "policies")
-    return {int(m): LinearGaussianPolicy(*_get(data, f"c{m}", _POLICY))
-            for m in data["conditions"]}
+    return _read(path, "policies", lambda data: {
+        int(m): LinearGaussianPolicy(*_get(data, f"c{m}", _POLICY)) for m in data["conditions"]})
 
 
 def save_checkpoint(path: Path, opt: ILQG, include_prior: bool = True) -> None:
@@ -121,7 +133,10 @@ def _state(data: Mapping[str, np.ndarray], m: int) -> ConditionState:
 
 def load_checkpoint(path: Path) -> Checkpoint:
     """Read what :func:`save_checkpoint` wrote."""
-    data = _open(Path(path), "ilqg-checkpoint")
+    return _read(path, "ilqg-checkpoint", _checkpoint)
+
+
+def _checkpoint(data: Mapping[str, np.ndarray]) -> Checkpoint:
     conditions = tuple(int(m) for m in data["conditions"])
     gmm = None
     if "prior.gmm.mu" in data:

@@ -90,8 +90,8 @@ class TrajectoryStore:
             try:
                 msg = wire.decode(path.read_bytes(), wire.ProxyTrajectory)
                 check(msg)
-            except ValueError as exc:  # WireError included
-                log.warning("skipping stored %s: %s", path.name, exc)
+            except (OSError, ValueError) as exc:  # unreadable, or not a message (WireError)
+                log.warning("skipping stored %s: %s", path, exc)
                 continue
             self._by_id[msg.trajectory_id] = msg
 

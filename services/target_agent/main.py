@@ -29,6 +29,7 @@ from common.bus import wire
 from common.embedding import Embedding
 from common.embedding.store import EMBEDDING_FILE, load_embedding, save_embedding
 from common.envs.env import Env
+from common.files import UNREADABLE
 from common.run.experiment import RunConfig, parse_run_args, run_config_from_args
 from common.run.pipeline import proxy_skills, run_results
 from common.run.results import save_results
@@ -93,16 +94,18 @@ class TargetCheckpoint:
     def load(self, env: Env, config: ILQGConfig
              ) -> tuple[ILQG, list[IterationLog], tuple[int, Embedding | None]]:
         """The saved optimiser, logs and (version, embedding) used last, or a fresh optimiser
-        if there is no usable pair; (-1, None) for the embedding if it was none or is lost."""
+        (iteration 0, said in the log) if there is no usable pair (missing, truncated,
+        garbage, another format); (-1, None) for the embedding if it was none or is lost."""
         try:
             raw = json.loads(self.logs.read_text())
             logs = [IterationLog(**{k: tuple(v) if isinstance(v, list) else v
                                     for k, v in entry.items()}) for entry in raw["logs"]]
             version = int(raw["weights_version"])
             opt = resume(env, config, self.policies)
-        except (OSError, ValueError, TypeError, KeyError) as e:
+        except UNREADABLE as e:
             if self.logs.exists() or self.policies.exists():
-                log.warning("ignoring the checkpoint in %s: %s", self.policies.parent, e)
+                log.warning("ignoring the unreadable checkpoint %s: starting over from "
+                            "iteration 0 (%s)", self.policies, e)
             return ILQG(env, env.test_conditions, config), [], (-1, None)
         if opt.iteration != len(logs) or opt.conditions != tuple(env.test_conditions):
             log.warning("ignoring a checkpoint that does not match this run")

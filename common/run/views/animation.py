@@ -13,7 +13,7 @@ is only ever read from the cache.
 
 from __future__ import annotations
 
-import zipfile
+import logging
 from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,13 +24,14 @@ from common.embedding.store import EMBEDDING_FILE, load_embedding
 from common.envs.env import Env
 from common.run.experiment import RunConfig
 from common.run.pipeline import skill_spec
-from common.run.skills import Skill, learn_skill
+from common.run.skills import Skill, cached_skill
 from common.run.views.tracking import TRACKING_FILE, save_tracking_plot
 from common.trajopt.algorithm import ILQG, IterationLog, initial_policy
 from common.trajopt.io import save_policies
 from common.trajopt.policy import LinearGaussianPolicy
 
 POLICIES_FILE, GIF_FILE = "policies.npz", "episodes.gif"
+log = logging.getLogger("common.run.views")
 TILE = 128          # pixels per side of one condition's tile
 BORDER = 3          # pixels of the success/no-success frame around a tile
 STRIDE = 2          # simulator steps per GIF frame
@@ -108,12 +109,7 @@ def cached_source_skill(cfg: RunConfig) -> Skill | None:
     spec = cfg.spec
     env = cfg.make_env(spec.source_robot, spec.test_task)
     skill_of = skill_spec(cfg, spec.source_robot, spec.test_task, env.test_conditions)
-    if not (Path(cfg.cache) / skill_of.entry_name() / "policies.npz").is_file():
-        return None   # common.run.skills writes an entry's policies.npz last: none, or partial
-    try:
-        return learn_skill(skill_of, cfg.cache)       # a complete entry: loaded, not learned
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile):   # unreadable
-        return None
+    return cached_skill(skill_of, cfg.cache)
 
 
 def source_demos(skill: Skill) -> dict[int, tuple[np.ndarray, bool]]:
@@ -193,8 +189,12 @@ def save_tracking(cfg: RunConfig, scene: Scene, policies: Mapping[int, LinearGau
     rows = {"initial policy": scene.first, f"after {cfg.iterations} iterations": policies}
     title = (f"{cfg.experiment} {_curve(cfg)}, seed {cfg.seed}: distance to the source's "
              "feature path along noise-free episodes")
-    return save_tracking_plot(load_embedding(out / EMBEDDING_FILE), scene.source, scene.env,
-                              rows, cfg.seed, path, title)
+    try:
+        emb = load_embedding(out / EMBEDDING_FILE)
+    except ValueError as exc:   # an unreadable file: no tracking plot, the rest is kept
+        log.warning("no %s: %s", path.name, exc)
+        return None
+    return save_tracking_plot(emb, scene.source, scene.env, rows, cfg.seed, path, title)
 
 
 def save_episodes_gif(cfg: RunConfig, scene: Scene, policies: Mapping[int, LinearGaussianPolicy],
