@@ -323,17 +323,19 @@ def add_run_args(parser: argparse.ArgumentParser) -> None:
     add_options(files, RunConfig, ("out", "cache"))
 
 
-def parse_run_args(parser: argparse.ArgumentParser,
-                   argv: list[str] | None = None) -> argparse.Namespace:
+def parse_run_args(parser: argparse.ArgumentParser, argv: list[str] | None = None,
+                   whole: bool = True) -> argparse.Namespace:
     """``parser.parse_args(argv)`` after importing the plugins ``argv`` names, so that an
-    experiment they register is a valid ``--experiment``; the options together must make a
-    RunConfig (e.g. a proxy of the experiment), else argparse's ``error:`` and exit 2."""
+    experiment they register is a valid ``--experiment``; with ``whole``, the options together
+    must make a RunConfig (e.g. a proxy of the experiment), else argparse's ``error:`` and exit
+    2 (a script that registers what its options name later checks them then)."""
     load_plugins(plugins_in_argv(argv))
     ns = parser.parse_args(argv)
-    try:
-        run_config_from_args(ns)
-    except ValueError as exc:
-        parser.error(str(exc))
+    if whole:
+        try:
+            run_config_from_args(ns)
+        except ValueError as exc:
+            parser.error(str(exc))
     return ns
 
 

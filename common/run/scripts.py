@@ -43,7 +43,11 @@ def run_patched(script: str | Path, description: str,
     if add_args is not None:
         add_args(p)
     add_run_args(p)
-    ns = parse_run_args(p)
+    ns = parse_run_args(p, whole=False)
     patch(ns)
-    run_script(run_config_from_args(ns), script)
+    try:
+        cfg = run_config_from_args(ns)
+    except ValueError as exc:   # e.g. a proxy that the patch did not register
+        p.error(str(exc))
+    run_script(cfg, script)
     return 0
