@@ -25,7 +25,15 @@ import threading
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-from common.bus import AliveEvent, Bus, ReliableSender, add_zenoh_args, settings_from_args, wire
+from common.bus import (
+    AliveEvent,
+    Bus,
+    ReliableSender,
+    add_zenoh_args,
+    retry_from_args,
+    settings_from_args,
+    wire,
+)
 from common.run.experiment import add_run_args
 
 log = logging.getLogger("services")
@@ -187,7 +195,7 @@ def run_service(role: str, robot: str, ns: argparse.Namespace,
     configure_logging(ns.log_level, role)
     stopper = _Stopper()
     try:
-        bus = Bus.open(settings_from_args(ns), ns.run_id)
+        bus = Bus.open(settings_from_args(ns), ns.run_id, retry_from_args(ns))
     except (RuntimeError, ValueError) as exc:
         log.error("%s", exc)
         return 1

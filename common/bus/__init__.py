@@ -32,13 +32,18 @@ from common.bus.settings import (
     DEFAULT_LISTEN,
     DEFAULT_RUN_ID,
     MODES,
+    NO_RETRY,
+    SESSION_RETRY,
+    Retry,
     ZenohSettings,
     add_zenoh_args,
     open_session,
+    retry_from_args,
     settings_from_args,
 )
 from common.bus.subscription import Subscription
 
-__all__ = ["ANY", "DEFAULT_LISTEN", "DEFAULT_RUN_ID", "MODES", "AliveEvent", "Bus", "Keys",
-           "Presence", "ReliableSender", "Subscription", "ZenohSettings", "add_zenoh_args",
-           "open_session", "settings_from_args", "validate_name"]
+__all__ = ["ANY", "DEFAULT_LISTEN", "DEFAULT_RUN_ID", "MODES", "NO_RETRY", "SESSION_RETRY",
+           "AliveEvent", "Bus", "Keys", "Presence", "ReliableSender", "Retry", "Subscription",
+           "ZenohSettings", "add_zenoh_args", "open_session", "retry_from_args",
+           "settings_from_args", "validate_name"]

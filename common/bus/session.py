@@ -15,7 +15,7 @@ import zenoh
 from common.bus import wire
 from common.bus.keys import ANY, Keys
 from common.bus.presence import AliveEvent, Presence
-from common.bus.settings import DEFAULT_RUN_ID, ZenohSettings, open_session
+from common.bus.settings import DEFAULT_RUN_ID, NO_RETRY, Retry, ZenohSettings, open_session
 from common.bus.subscription import Subscription
 
 log = logging.getLogger(__name__)
@@ -53,10 +53,12 @@ class Bus:
         self._closed = False
 
     @classmethod
-    def open(cls, settings: ZenohSettings, run_id: str = DEFAULT_RUN_ID) -> Bus:
-        """Open a session with `settings` for run `run_id`."""
+    def open(cls, settings: ZenohSettings, run_id: str = DEFAULT_RUN_ID,
+             retry: Retry = NO_RETRY) -> Bus:
+        """Open a session with `settings` for run `run_id`, trying again on `retry`'s
+        schedule (services pass `SESSION_RETRY`: a router may be restarting)."""
         Keys(run_id)  # validate before opening anything
-        return cls(open_session(settings), run_id)
+        return cls(open_session(settings, retry), run_id)
 
     def __enter__(self) -> Bus:
         return self

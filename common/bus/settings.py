@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
+import time
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
@@ -11,6 +13,8 @@ from typing import Any
 import zenoh
 
 from common.bus.keys import validate_name
+
+log = logging.getLogger(__name__)
 
 MODES = ("peer", "client", "router")
 DEFAULT_LISTEN = ("tcp/127.0.0.1:0",)
@@ -101,6 +105,14 @@ def add_zenoh_args(parser: argparse.ArgumentParser) -> None:
         help="Zenoh JSON5 config file; the flags above override it",
     )
     group.add_argument(
+        "--open-retry-s",
+        type=float,
+        default=SESSION_RETRY.total_s,
+        metavar="SECONDS",
+        help="keep trying to open the Zenoh session this long, waiting 0.2 s doubling to 5 s "
+             f"between tries (default {SESSION_RETRY.total_s:g}; 0: try once)",
+    )
+    group.add_argument(
         "--run-id",
         default=DEFAULT_RUN_ID,
         type=_run_id_arg,
@@ -125,9 +137,51 @@ def settings_from_args(ns: argparse.Namespace) -> ZenohSettings:
     )
 
 
-def open_session(settings: ZenohSettings) -> zenoh.Session:
-    """Open a Zenoh session; failure (bad config, no router reachable) says which settings."""
-    try:
-        return zenoh.open(settings.to_config())
-    except zenoh.ZError as exc:
-        raise RuntimeError(f"cannot open a Zenoh session with {settings}: {exc}") from exc
+@dataclass(frozen=True)
+class Retry:
+    """How long to keep trying to open a session: the first wait `first_s`, doubled after
+    each failed try up to `max_s`, until `total_s` have passed since the first try (then the
+    last error is raised). The default waits 0.2, 0.4, 0.8, 1.6, 3.2, 5, 5, ... s for 120 s:
+    long enough to ride out a router restarted by a supervisor or by hand."""
+
+    first_s: float = 0.2
+    max_s: float = 5.0
+    total_s: float = 120.0
+
+    def waits(self) -> list[float]:
+        """The waits between tries, in order (their sum stays within `total_s`)."""
+        out, wait, spent = [], self.first_s, 0.0
+        while spent + wait <= self.total_s and wait > 0:
+            out.append(wait)
+            spent += wait
+            wait = min(wait * 2, self.max_s)
+        return out
+
+
+NO_RETRY = Retry(total_s=0.0)
+SESSION_RETRY = Retry()
+
+
+def retry_from_args(ns: argparse.Namespace) -> Retry:
+    """The session-open schedule from `--open-retry-s` (added by `add_zenoh_args`)."""
+    return Retry(total_s=max(0.0, float(getattr(ns, "open_retry_s", SESSION_RETRY.total_s))))
+
+
+def open_session(settings: ZenohSettings, retry: Retry = NO_RETRY) -> zenoh.Session:
+    """Open a Zenoh session, trying again on `retry`'s schedule (a client finding no router
+    raises at once: zenoh.open does not wait), logging each failed try; the last failure
+    (bad config, no router reachable) says which settings. A config that cannot be read is
+    not retried."""
+    config = settings.to_config()
+    waits = retry.waits()
+    for attempt in range(len(waits) + 1):
+        try:
+            return zenoh.open(config)
+        except zenoh.ZError as exc:
+            if attempt == len(waits):
+                raise RuntimeError(f"cannot open a Zenoh session with {settings} after "
+                                   f"{attempt + 1} tries: {exc}") from exc
+            log.warning("cannot open a Zenoh session (try %d/%d: %s); next try in %.1f s",
+                        attempt + 1, len(waits) + 1, exc, waits[attempt])
+            time.sleep(waits[attempt])
+    raise AssertionError("unreachable")
