@@ -99,8 +99,11 @@ class Keys:
                          _chunk(instance, "instance"))
 
     def parse_alive(self, key: str) -> tuple[str, str, str] | None:
-        """(role, robot, instance) from a liveliness key of this run, None if it is not one."""
+        """(role, robot, instance) from a liveliness key of this run, None if it is not one
+        (another run's, another shape, or a role not in `wire.ROLES`: not a member)."""
         parts = key.split("/")
         if len(parts) != 6 or "/".join(parts[:3]) != self._key("alive"):
+            return None
+        if parts[3] not in wire.ROLES:
             return None
         return parts[3], parts[4], parts[5]

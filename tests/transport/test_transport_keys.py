@@ -39,6 +39,7 @@ def test_parse_alive_round_trips_and_ignores_other_keys() -> None:
     assert k.parse_alive(k.alive("tool", "viewer", "f00d")) == ("tool", "viewer", "f00d")
     assert k.parse_alive("ifs/other/alive/tool/viewer/f00d") is None
     assert k.parse_alive("ifs/r/alive/tool/viewer") is None
+    assert k.parse_alive("ifs/r/alive/admin/x/y") is None  # no such role: not a member
 
 
 @pytest.mark.parametrize("bad", ["", "a/b", "a*", "$x", "a#", "a?", "@admin", "x" * 65, "a b"])
