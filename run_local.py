@@ -29,8 +29,21 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                       help="run source, learner and target in this one process")
     mode.add_argument("--demo", action="store_true",
                       help="run a scripted episode of every robot × task and save image strips")
+    supervise = parser.add_argument_group("supervision (distributed runs)")
+    supervise.add_argument("--no-restart", action="store_true",
+                           help="fail the run as soon as a child dies (default: restart it)")
+    supervise.add_argument("--max-restarts", type=_non_negative, default=3, metavar="N",
+                           help="restarts per child before the run fails (default 3; waits "
+                                "0.5 s doubling to 8 s)")
     add_run_args(parser)
     return parse_run_args(parser, argv)
+
+
+def _non_negative(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text} is negative")
+    return value
 
 
 def _say(msg: str) -> None:
@@ -67,8 +80,10 @@ def main(argv: list[str] | None = None) -> int:
     command = shlex.join(["python", "run_local.py", *(sys.argv[1:] if argv is None else argv)])
     if not ns.inproc:
         from services.launcher import run_distributed
+        from services.supervisor import NO_RESTART, RestartPolicy
 
-        return run_distributed(cfg, command, say=_say)
+        policy = NO_RESTART if ns.no_restart else RestartPolicy(max_restarts=ns.max_restarts)
+        return run_distributed(cfg, command, say=_say, restart=policy)
     run_inproc(cfg, say=_say, command=command, on_iteration=final_outputs_hook(cfg, say=_say))
     _say("wrote " + ", ".join(str(cfg.out / f) for f in (POLICIES_FILE, GIF_FILE, TRACKING_FILE)
                               if (cfg.out / f).is_file()))

@@ -8,7 +8,9 @@ success per iteration (its Progress messages); the target writes results.json an
 
 Every child runs in its own session (a terminal's Ctrl-C reaches only this process, which then
 stops the children in order) and, on Linux, is sent SIGTERM by the kernel should this process
-die without stopping it. Exit codes: 0 done, 1 a child failed, 130 SIGINT, 143 SIGTERM.
+die without stopping it. A child that dies is started again (``services.supervisor``: 3 times
+per child, with backoff; ``--no-restart``: fail at once). Exit codes: 0 done, 1 a child failed
+(and had no restart left), 130 SIGINT, 143 SIGTERM.
 """
 
 from __future__ import annotations
@@ -34,13 +36,13 @@ from common.run.experiment import RunConfig
 from common.run.threads import ONE_THREAD
 from common.run.views.animation import GIF_FILE
 from common.run.views.tracking import TRACKING_FILE
+from services.supervisor import EXIT_DONE, EXIT_FAILED, RestartPolicy, Watchdog
 
 log = logging.getLogger(__name__)
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SERVICES = (("source-agent", "services.source_agent"),
             ("embedding-learner", "services.embedding_learner"),
             ("target-agent", "services.target_agent"))
-EXIT_DONE, EXIT_FAILED = 0, 1
 Say = Callable[[str], None]
 
 
@@ -67,7 +69,7 @@ class Child:
             [sys.executable, *argv], stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True,
             preexec_fn=_pdeathsig())
-        self._log: IO[str] = log_path.open("w")
+        self._log: IO[str] = log_path.open("a")  # a restarted child's log goes on
         self._reader = threading.Thread(target=self._read, name=f"out {name}", daemon=True)
         self._reader.start()
 
@@ -118,6 +120,7 @@ class Supervisor:
         self.log_dir = log_dir
         log_dir.mkdir(parents=True, exist_ok=True)
         self.children: dict[str, Child] = {}
+        self._argv: dict[str, list[str]] = {}
         path = os.pathsep.join(p for p in (str(REPO_ROOT), os.environ.get("PYTHONPATH")) if p)
         self._env = {**ONE_THREAD, **os.environ, "PYTHONUNBUFFERED": "1", "PYTHONPATH": path}
 
@@ -125,7 +128,17 @@ class Supervisor:
         """Start ``python argv...`` as ``name`` (its log: <log_dir>/<name>.log)."""
         child = Child(name, argv, self.log_dir / f"{name}.log", self._env)
         self.children[name] = child
+        self._argv[name] = list(argv)
         return child
+
+    def restart(self, name: str) -> int:
+        """Start ``name`` again with its command line (it has exited); the new pid."""
+        self.children[name].close()
+        return self.start(name, self._argv[name]).proc.pid
+
+    def tail(self, name: str, n: int = 15) -> str:
+        """The last ``n`` lines of ``name``'s log."""
+        return self.children[name].tail(n)
 
     def exited(self) -> dict[str, int]:
         """Exit codes of the children that have ended."""
@@ -250,22 +263,24 @@ def _start_all(run: LocalRun, sup: Supervisor, command: str, say: Say) -> bool:
     return True
 
 
-def _watch(sup: Supervisor, signals: _Signals, say: Say) -> int:
-    """Wait for the target to finish, a child to fail, or a signal; the exit code."""
+def _watch(sup: Supervisor, signals: _Signals, say: Say, policy: RestartPolicy) -> int:
+    """Wait for the target to finish, a child to fail past its restarts, or a signal,
+    restarting children that die on ``policy``'s schedule; the exit code."""
+    watchdog = Watchdog(sup, policy, say)
     while not signals.event.wait(0.2):
-        exited = sup.exited()
-        if exited.get("target-agent") == 0:
-            return EXIT_DONE
-        for name, code in exited.items():
-            say(f"{name} exited with {code}; its log ends:\n{sup.children[name].tail()}")
-            return EXIT_FAILED
+        code = watchdog.check()
+        if code is not None:
+            return code
     assert signals.received is not None
     say(f"{signal.Signals(signals.received).name}: stopping every process")
     return 128 + signals.received
 
 
-def run_distributed(cfg: RunConfig, command: str, say: Say = print) -> int:
-    """Run the experiment ``cfg`` as separate processes on this machine; the exit code."""
+def run_distributed(cfg: RunConfig, command: str, say: Say = print,
+                    restart: RestartPolicy | None = None) -> int:
+    """Run the experiment ``cfg`` as separate processes on this machine, restarting a child
+    that dies on ``restart``'s schedule (default ``RestartPolicy()``; ``NO_RESTART``: fail at
+    the first death); the exit code."""
     signals = _Signals()
     run = LocalRun.fresh(cfg)
     sup = Supervisor(cfg.out / "logs" / run.run_id)
@@ -277,7 +292,7 @@ def run_distributed(cfg: RunConfig, command: str, say: Say = print) -> int:
         settings = ZenohSettings(mode="client", connect=(run.endpoint,))
         with Bus.open(settings, run.run_id) as bus:
             Monitor(bus, cfg, say)
-            code = _watch(sup, signals, say)
+            code = _watch(sup, signals, say, restart or RestartPolicy())
     finally:
         sup.stop()
     if code == EXIT_DONE:

@@ -68,6 +68,7 @@ class Service:
         self.refused = 0
         self.presence = bus.watch_alive(self._on_alive)
         self._sender: ReliableSender | None = None
+        self._token: Any = None
 
     def _on_alive(self, event: AliveEvent) -> None:
         if (event.role, event.robot) != (self.role, self.robot):
@@ -81,8 +82,17 @@ class Service:
     def announce(self) -> None:
         """Declare the liveliness token (call once subscribed: peers send on seeing it) and
         print "<role> up ..."."""
-        self.bus.declare_alive(self.role, self.robot)
+        self._token = self.bus.declare_alive(self.role, self.robot)
         print(f"{self.role} up: robot {self.robot}, run {self.bus.keys.run_id}", flush=True)
+
+    def reannounce(self) -> None:
+        """Withdraw the liveliness token and declare it again: peers see this process leave
+        and join, and send it what they send a newcomer (a waiting target's way of asking
+        for demos and weights again)."""
+        if self._token is not None:
+            self.bus.undeclare(self._token)
+        self._token = self.bus.declare_alive(self.role, self.robot)
+        log.info("announced again (asking the peers to send again)")
 
     def on_peer(self, fn: Callable[[AliveEvent], None]) -> None:
         """Call ``fn`` on every join and leave from now on, first with the members up now."""

@@ -158,12 +158,21 @@ class Bus:
 
     # -- liveliness
 
-    def declare_alive(self, role: str, robot: str) -> None:
+    def declare_alive(self, role: str, robot: str) -> Any:
         """Announce (role, robot) until this bus closes or the process dies; the token's key
         ends with this session's id, so that a second process of the same (role, robot) is seen
-        joining and leaving on its own."""
+        joining and leaving on its own. Returns the token (for `undeclare`)."""
         key = self.keys.alive(role, robot, str(self.session.info.zid()))
-        self._declare(self.session.liveliness().declare_token(key))
+        token = self.session.liveliness().declare_token(key)
+        self._declare(token)
+        return token
+
+    def undeclare(self, entity: Any) -> None:
+        """Undeclare one entity this bus declared (e.g. a token from `declare_alive`)."""
+        with self._lock:
+            if entity in self._declared:
+                self._declared.remove(entity)
+        quietly(entity.undeclare)
 
     def watch_alive(self, callback: Callable[[AliveEvent], None] | None = None) -> Presence:
         """Track the run's members, current ones included; see `Presence`."""

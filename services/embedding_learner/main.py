@@ -18,7 +18,7 @@ import logging
 import threading
 from pathlib import Path
 
-from common.bus import wire
+from common.bus import AliveEvent, wire
 from common.run.experiment import parse_run_args, run_config_from_args
 from services.embedding_learner.core import LearnerCore, Pair, Published, expected_count
 from services.messages import placeholder_header
@@ -83,11 +83,27 @@ class Learner:
         log.info("published weights %s→%s v%d (%s, pairing of %d pairs)", *pair,
                  fit.weights.version, fit.weights.method, len(fit.pairing.pairs))
 
+    def republish(self, event: AliveEvent) -> None:
+        """Put the latest fit of the joining target's pair again: a put made while the router
+        was down (or the target away) is lost, and a target that missed it would otherwise
+        wait for weights until the next fit (issue 37)."""
+        if not event.joined or event.role != "target-agent":
+            return
+        for fit in list(self.core.latest.values()):
+            if fit.pair[1] == event.robot:
+                keys = self.service.bus.keys
+                self.service.bus.publish(keys.weights(*fit.pair), self._stamped(fit.weights))
+                self.service.bus.publish(keys.pairing(*fit.pair), self._stamped(fit.pairing))
+                log.info("target %s joined: put weights %s→%s v%d again", event.robot,
+                         *fit.pair, fit.weights.version)
+
     def run(self) -> int:
-        """Re-publish reloaded fits, then receive and fit until stopped."""
+        """Re-publish reloaded fits, then receive and fit until stopped; put the latest fit
+        again whenever a target joins."""
         for fit in list(self.core.latest.values()):
             log.info("reloaded fit %s→%s v%d", *fit.pair, fit.weights.version)
             self.publish(fit)
+        self.service.on_peer(self.republish)
         self.service.subscribe(self.service.bus.keys.proxy("*", "*"), wire.ProxyTrajectory,
                                self.on_proxy)
         self.service.announce()

@@ -31,16 +31,21 @@ from common.embedding.store import EMBEDDING_FILE, load_embedding, save_embeddin
 from common.envs.env import Env
 from common.run.experiment import RunConfig, parse_run_args, run_config_from_args
 from common.run.pipeline import proxy_skills, run_results
-from common.run.results import save_results
+from common.run.results import RunResults, save_results
 from common.run.views.animation import save_final_outputs
 from common.trajopt.algorithm import ILQG, ILQGConfig, IterationLog
 from common.trajopt.io import resume, save_checkpoint
 from services.messages import placeholder_header, proxy_messages
-from services.runtime import Service, Streamer, run_service, service_parser
+from services.runtime import Service, Streamer, configure_logging, run_service, service_parser
 from services.target_agent.core import TargetCore
 
 ROLE = "target-agent"
 RESULTS_ACK_S = 3.0
+ASK_AGAIN_S = 10.0
+"""A target still waiting for its inputs after this long (and every as long again) queries
+``latest/weights`` again and re-declares its liveliness token, so the learner puts its latest
+weights and the source re-sends its test demos (issue 37: a put lost while the router was down
+otherwise left the target waiting for ever)."""
 log = logging.getLogger("services.target_agent")
 
 
@@ -67,9 +72,11 @@ class TargetCheckpoint:
         self._saved_version: int | None = None
 
     def save(self, opt: ILQG, logs: list[IterationLog],
-             used: tuple[int, Embedding | None] = (-1, None)) -> None:
+             used: tuple[int, Embedding | None] = (-1, None), started: float | None = None
+             ) -> None:
         """Write the optimiser and ``logs``, and ``used`` (version, embedding) when its
-        version is not the one written last."""
+        version is not the one written last; ``started``: the run's first start (Unix time),
+        so a resumed target's ``wall_s`` spans every process of the run."""
         self.policies.parent.mkdir(parents=True, exist_ok=True)
         version, emb = used
         if emb is not None and version != self._saved_version:
@@ -82,8 +89,17 @@ class TargetCheckpoint:
         tmp.replace(self.policies)
         tmp = self.logs.with_suffix(".tmp")
         tmp.write_text(json.dumps({"logs": [asdict(lg) for lg in logs],
-                                   "weights_version": version if emb is not None else -1}))
+                                   "weights_version": version if emb is not None else -1,
+                                   "started": started}))
         tmp.replace(self.logs)
+
+    def started(self) -> float | None:
+        """The first start (Unix time) recorded by ``save``; None if none is readable."""
+        try:
+            value = json.loads(self.logs.read_text()).get("started")
+        except (OSError, ValueError, AttributeError):
+            return None
+        return float(value) if isinstance(value, (int, float)) and value > 0 else None
 
     def remove(self) -> None:
         """Drop the checkpoint once the run's results are written."""
@@ -152,6 +168,11 @@ class Target:
             log.info("weights v%d (%s) received", msg.version, msg.method)
             print(f"{ROLE} weights v{msg.version}", flush=True)
             self.changed.set()
+        elif msg.version < self.core.weights.version:
+            self.service.refuse(f"weights v{msg.version}", ValueError(
+                f"older than v{self.core.weights.version}, held"))
+        else:  # the held version again (put again on a join, or a query's answer)
+            log.debug("weights v%d again: already held", msg.version)
 
     def _fetch_latest(self) -> None:
         keys = self.service.bus.keys
@@ -169,6 +190,16 @@ class Target:
                                self.on_weights)
         threading.Thread(target=self._fetch_latest, name="latest", daemon=True).start()
 
+    def ask_again(self) -> None:
+        """Query the latest weights again (if none held) and re-declare the liveliness token
+        (if demos are missing): the learner and the source send a joining target its inputs."""
+        log.info("still waiting for %s after %.0f s: asking again", self.core.missing(),
+                 ASK_AGAIN_S)
+        if self.core.weights.version < 0:
+            threading.Thread(target=self._fetch_latest, name="latest", daemon=True).start()
+        if not self.core.demos.complete():
+            self.service.reannounce()
+
     def stream_proxies(self) -> None:
         """Learn (or load) the proxy skills and stream their demos to the learner."""
         robot = self.service.robot
@@ -181,19 +212,23 @@ class Target:
             [(keys.proxy(robot, m.task), m) for m in proxy_messages(header, skills)])
 
     def wait_ready(self) -> bool:
-        """Wait for the first weights and every test demo; False if stopped first."""
-        said = 0.0
+        """Wait for the first weights and every test demo, asking again every ASK_AGAIN_S;
+        False if stopped first."""
+        said = asked = time.monotonic()
         while not self.core.ready():
             if time.monotonic() - said > 10:
                 log.info("waiting for %s", self.core.missing())
                 said = time.monotonic()
+            if time.monotonic() - asked > ASK_AGAIN_S:
+                self.ask_again()
+                asked = time.monotonic()
             if self.service.stop.is_set():
                 return False
             self.changed.wait(0.5)
             self.changed.clear()
         return True
 
-    def iterate(self) -> tuple[ILQG, list[IterationLog]]:
+    def iterate(self, started: float) -> tuple[ILQG, list[IterationLog]]:
         """The target's iterations on the test task, Progress published after each; a
         checkpoint after each lets a restarted target of the same run go on where it was.
         Returns the optimiser (its final policies) and every iteration's log."""
@@ -208,7 +243,8 @@ class Target:
         for i in range(len(logs), self.cfg.iterations):
             with self.service.interruptible():
                 logs.append(opt.iterate(self.core.costs(env, i)))
-            checkpoint.save(opt, logs, (self.core.used_version, self.core.used_embedding))
+            checkpoint.save(opt, logs, (self.core.used_version, self.core.used_embedding),
+                            started)
             self.publish_progress(logs[-1], env)
         return opt, logs
 
@@ -228,36 +264,71 @@ class Target:
         (:mod:`common.run.views.animation`) and the embedding used last; send Results (re-sent a
         while
         until acked)."""
-        env = self.cfg.make_env(self.service.robot, self.cfg.spec.test_task)
-        results = run_results(self.cfg, env, logs, time.time() - started, command,
-                              "distributed")
-        path = save_results(results, self.cfg.out)
-        written = []
-        if self.core.used_embedding is not None:   # first: tracking.png reads it
-            written.append(save_embedding(self.core.used_embedding,
-                                          self.cfg.out / EMBEDDING_FILE))
-        written += save_final_outputs(self.cfg, opt.policies, say=log.warning,
-                                      robot=self.service.robot)
-        for file in written:
-            print(f"{ROLE} wrote {file}", flush=True)
-        TargetCheckpoint(self.cfg.out, self.service.bus.keys.run_id).remove()
+        results, path = write_outputs(self.cfg, self.service.robot,
+                                      self.service.bus.keys.run_id, opt, logs,
+                                      self.core.used_embedding, started, command)
+        self.send_results(results)
+        print(f"{ROLE} done: wrote {path}", flush=True)
+
+    def send_results(self, results: RunResults) -> None:
+        """Send Results on the results key, re-sent for RESULTS_ACK_S until acked."""
         msg = wire.Results(self.service.header(), results.experiment, results.method,
                            results.alignment, results.seed, tuple(results.success_rate),
                            results.episodes_per_iteration, results.wall_s)
         sender = self.service.sender()
         sender.send(self.service.bus.keys.results(self.service.robot), msg)
         sender.wait_all_acked(RESULTS_ACK_S)
-        print(f"{ROLE} done: wrote {path}", flush=True)
+
+
+def write_outputs(cfg: RunConfig, robot: str, run_id: str, opt: ILQG,
+                  logs: list[IterationLog], used: Embedding | None, started: float,
+                  command: str) -> tuple[RunResults, Path]:
+    """Write results.json, curve.png, the embedding used last, the final policies,
+    episodes.gif and tracking.png, then drop the checkpoint; no bus needed. Returns the
+    results and the path of results.json."""
+    env = cfg.make_env(robot, cfg.spec.test_task)
+    results = run_results(cfg, env, logs, time.time() - started, command, "distributed")
+    path = save_results(results, cfg.out)
+    written = []
+    if used is not None:   # first: tracking.png reads it
+        written.append(save_embedding(used, cfg.out / EMBEDDING_FILE))
+    written += save_final_outputs(cfg, opt.policies, say=log.warning, robot=robot)
+    for file in written:
+        print(f"{ROLE} wrote {file}", flush=True)
+    TargetCheckpoint(cfg.out, run_id).remove()
+    return results, path
+
+
+def finish_from_checkpoint(ns: argparse.Namespace, cfg: RunConfig, robot: str,
+                           command: str) -> bool:
+    """If this run's checkpoint holds every iteration, write the results from it alone (no
+    router, source or learner needed: issue 37) and return True; False otherwise."""
+    checkpoint = TargetCheckpoint(cfg.out, ns.run_id)
+    if not checkpoint.logs.exists():
+        return False
+    env = cfg.make_env(robot, cfg.spec.test_task)
+    opt, logs, (_version, used) = checkpoint.load(env, cfg.ilqg(env))
+    if len(logs) < cfg.iterations:
+        return False
+    started = checkpoint.started() or ns.started or time.time()
+    print(f"{ROLE} resumed after its last iteration ({len(logs)}): writing the results from "
+          f"{checkpoint.policies}", flush=True)
+    _results, path = write_outputs(cfg, robot, ns.run_id, opt, logs, used, started, command)
+    print(f"{ROLE} done: wrote {path}", flush=True)
+    return True
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the target agent until its iterations are done (0) or it is stopped (0)."""
     ns = parse_args(argv)
-    started = ns.started or time.time()
     cfg = run_config_from_args(ns)
     robot = ns.robot or cfg.spec.target_robot
     args = sys.argv[1:] if argv is None else argv
     command = ns.command or shlex.join(["python", "-m", "services.target_agent", *args])
+    configure_logging(ns.log_level, ROLE)
+    if finish_from_checkpoint(ns, cfg, robot, command):
+        return 0
+    started = TargetCheckpoint(cfg.out, ns.run_id).started() or ns.started or time.time()
 
     def body(service: Service) -> int:
         target = Target(service, cfg, TargetCore(cfg, robot))
@@ -268,7 +339,7 @@ def main(argv: list[str] | None = None) -> int:
             target.stream_proxies()
         if not target.wait_ready():
             return 0
-        target.finish(*target.iterate(), started, command)
+        target.finish(*target.iterate(started), started, command)
         return 0
 
     return run_service(ROLE, robot, ns, body)

@@ -1,0 +1,139 @@
+"""Real faults, no human step: ``run_local.py`` restarts what is SIGKILLed (the source, the
+router, the learner and the target, each at a stated point) and the run ends as the undisturbed
+one does; a target restarted after its last iteration writes its results with nobody else up;
+a service started before its router waits for it."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from common.bus import Retry, ZenohSettings, open_session
+from common.run.inproc import run_inproc
+from common.run.pipeline import TargetCosts
+from common.run.results import load_results
+from services.launcher import run_config_argv
+from services.target_agent.main import TargetCheckpoint
+from tests.services.conftest import service_args
+from tests.transport._procs import Child, loopback_endpoint
+
+pytestmark = pytest.mark.slow
+RUN_S = 180.0
+
+
+class Launcher(Child):
+    """``run_local.py`` as a child: its lines awaited by substring, its children's pids."""
+
+    def expect_text(self, text: str, timeout: float = RUN_S) -> str:
+        deadline = time.monotonic() + timeout
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                line = self._lines.get(timeout=left)
+            except Exception:
+                break
+            if line is None:
+                raise AssertionError(f"run_local exited before {text!r}:\n{self.transcript()}")
+            if text in line:
+                return line
+        raise AssertionError(f"no {text!r} within {timeout} s:\n{self.transcript()}")
+
+    def pid_of(self, name: str) -> int:
+        """The pid of ``name``'s latest process ("started/restarted <name> pid N" lines)."""
+        lines = [ln for ln in self.output if f"started {name} pid " in ln]
+        return int(lines[-1].split(" pid ")[1].split()[0])
+
+    def kill_child(self, name: str) -> None:
+        os.kill(self.pid_of(name), signal.SIGKILL)
+
+
+def _wait_in_file(path_glob: Path, text: str, timeout: float = RUN_S) -> None:
+    """Wait until a file matching ``path_glob`` holds ``text`` (polling: another process's
+    log)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for path in path_glob.parent.glob(path_glob.name):
+            if text in path.read_text(errors="replace"):
+                return
+        time.sleep(0.05)
+    raise AssertionError(f"no {text!r} in {path_glob} within {timeout} s")
+
+
+def test_run_local_heals_each_kill_and_ends_as_undisturbed(run_cfg) -> None:
+    """Kill points: the source as soon as it is up; the router once the learner holds all 48
+    proxy demos (it fits and puts its weights while the router is down: issue 37's lost
+    put); the learner after iteration 1; the target after iteration 2 (of 3). One kill of
+    each (not two: each restart costs a cold interpreter, ~5-10 s on 2 busy cores)."""
+    cfg = replace(run_cfg, iterations=3)
+    logs = cfg.out / "logs"
+    with Launcher(["run_local.py", *run_config_argv(cfg)]) as run:
+        run.expect_text("[up] source-agent")
+        run.kill_child("source-agent")
+        run.expect_text("restarted source-agent pid")
+        _wait_in_file(logs / "*" / "embedding-learner.log", "48 in all")
+        run.kill_child("router")
+        run.expect_text("restarted router pid")
+        run.expect_text("iteration 1/3")
+        run.kill_child("embedding-learner")
+        run.expect_text("restarted embedding-learner pid")
+        run.expect_text("iteration 2/3")
+        run.kill_child("target-agent")
+        run.expect_text("restarted target-agent pid")
+        run.expect_text("done:")
+        assert run.wait(30) == 0, run.transcript()
+        text = run.transcript()
+    for name in ("source-agent", "router", "embedding-learner", "target-agent"):
+        assert f"restarted {name} pid" in text and f"{name} exited with -9" in text, text
+    assert "target-agent resumed at iteration 3" in "".join(
+        p.read_text() for p in logs.glob("*/target-agent.log"))
+    got = load_results(cfg.out / "results.json")
+    assert len(got.success_rate) == 3 and len(got.extra["cost"]) == 3
+    [data] = list((cfg.out / "learner").iterdir())
+    stored = sorted(p.name for p in (data / "proxy").glob("*.msgpack"))
+    assert len(stored) == 48 == len(set(stored))  # each trajectory once
+    ref_cfg = replace(cfg, out=cfg.out.parent / "inproc")
+    ref = run_inproc(ref_cfg, say=lambda _m: None, command="")
+    assert got.success_rate == ref.success_rate
+    assert got.extra["cost"] == ref.extra["cost"]
+
+
+def test_a_target_done_in_its_checkpoint_writes_results_alone(run_cfg) -> None:
+    """Its checkpoint holds every iteration: it writes results.json with no router, source
+    or learner up (before: it waited for test demos for ever)."""
+    cfg = replace(run_cfg, iterations=1)
+    run_id = "done-alone"
+    env = cfg.make_env(cfg.spec.target_robot, cfg.spec.test_task)
+    from common.trajopt.algorithm import ILQG
+
+    opt = ILQG(env, env.test_conditions, cfg.ilqg(env))
+    logs = [opt.iterate(TargetCosts(cfg, env)(None, None, 0))]
+    started = time.time() - 100.0
+    TargetCheckpoint(cfg.out, run_id).save(opt, logs, started=started)
+    nobody = loopback_endpoint()  # no router listens there
+    with Child(["-m", "services.target_agent", *service_args(cfg, nobody, run_id),
+                "--open-retry-s", "0"]) as target:
+        target.expect("target-agent resumed after its last iteration", 60)
+        target.expect("target-agent done", 60)
+        assert target.wait(30) == 0, target.transcript()
+    got = load_results(cfg.out / "results.json")
+    assert len(got.success_rate) == 1 and got.wall_s >= 100.0  # from the first start
+    assert not list(cfg.out.glob("target-checkpoint-*"))
+
+
+def test_a_session_opened_before_its_router_waits_for_it() -> None:
+    """open_session retries (0.2 s doubling) until the router listens, logging each try."""
+    endpoint = loopback_endpoint()
+    settings = ZenohSettings(mode="client", connect=(endpoint,))
+    with pytest.raises(RuntimeError, match="after 1 tries"):
+        open_session(settings)
+    with Child.module("services.router", "--listen", endpoint) as router:
+        # the router is still importing: the first tries fail, a later one opens
+        session = open_session(settings, Retry(total_s=30.0))
+        try:
+            assert router.expect("router up", 30)
+        finally:
+            session.close()
