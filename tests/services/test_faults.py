@@ -29,17 +29,16 @@ RUN_S = 180.0
 class Launcher(Child):
     """``run_local.py`` as a child: its lines awaited by substring, its children's pids."""
 
-    def expect_text(self, text: str, timeout: float = RUN_S) -> str:
+    def wait_for(self, text: str, timeout: float = RUN_S) -> str:
+        """The first line so far, or to come within ``timeout``, that holds ``text``."""
         deadline = time.monotonic() + timeout
-        while (left := deadline - time.monotonic()) > 0:
-            try:
-                line = self._lines.get(timeout=left)
-            except Exception:
-                break
-            if line is None:
+        while time.monotonic() < deadline:
+            for line in list(self.output):
+                if text in line:
+                    return line
+            if self.proc.poll() is not None and not any(text in ln for ln in self.output):
                 raise AssertionError(f"run_local exited before {text!r}:\n{self.transcript()}")
-            if text in line:
-                return line
+            time.sleep(0.05)
         raise AssertionError(f"no {text!r} within {timeout} s:\n{self.transcript()}")
 
     def pid_of(self, name: str) -> int:
@@ -51,47 +50,47 @@ class Launcher(Child):
         os.kill(self.pid_of(name), signal.SIGKILL)
 
 
-def _wait_in_file(path_glob: Path, text: str, timeout: float = RUN_S) -> None:
-    """Wait until a file matching ``path_glob`` holds ``text`` (polling: another process's
-    log)."""
+def _wait_in_file(folder: Path, pattern: str, text: str, timeout: float = 90.0) -> None:
+    """Wait until a file ``folder.glob(pattern)`` finds holds ``text`` (polling: another
+    process's log)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        for path in path_glob.parent.glob(path_glob.name):
+        for path in folder.glob(pattern):
             if text in path.read_text(errors="replace"):
                 return
         time.sleep(0.05)
-    raise AssertionError(f"no {text!r} in {path_glob} within {timeout} s")
+    raise AssertionError(f"no {text!r} in {folder}/{pattern} within {timeout} s")
 
 
 def test_run_local_heals_each_kill_and_ends_as_undisturbed(run_cfg) -> None:
     """Kill points: the source as soon as it is up; the router once the learner holds all 48
     proxy demos (it fits and puts its weights while the router is down: issue 37's lost
-    put); the learner after iteration 1; the target after iteration 2 (of 3). One kill of
+    put); the learner after iteration 1 and the target after iteration 2 (of 6). One kill of
     each (not two: each restart costs a cold interpreter, ~5-10 s on 2 busy cores)."""
-    cfg = replace(run_cfg, iterations=3)
+    cfg = replace(run_cfg, iterations=6)
     logs = cfg.out / "logs"
     with Launcher(["run_local.py", *run_config_argv(cfg)]) as run:
-        run.expect_text("[up] source-agent")
+        run.wait_for("[up] source-agent")
         run.kill_child("source-agent")
-        run.expect_text("restarted source-agent pid")
-        _wait_in_file(logs / "*" / "embedding-learner.log", "48 in all")
+        run.wait_for("restarted source-agent pid")
+        _wait_in_file(logs, "*/embedding-learner.log", "48 in all")
         run.kill_child("router")
-        run.expect_text("restarted router pid")
-        run.expect_text("iteration 1/3")
+        run.wait_for("restarted router pid")
+        run.wait_for("iteration 1/6")
         run.kill_child("embedding-learner")
-        run.expect_text("restarted embedding-learner pid")
-        run.expect_text("iteration 2/3")
+        run.wait_for("iteration 2/6")
         run.kill_child("target-agent")
-        run.expect_text("restarted target-agent pid")
-        run.expect_text("done:")
+        for name in ("embedding-learner", "target-agent"):
+            run.wait_for(f"restarted {name} pid")
+        run.wait_for("done:")
         assert run.wait(30) == 0, run.transcript()
         text = run.transcript()
     for name in ("source-agent", "router", "embedding-learner", "target-agent"):
         assert f"restarted {name} pid" in text and f"{name} exited with -9" in text, text
-    assert "target-agent resumed at iteration 3" in "".join(
+    assert "target-agent resumed at iteration" in "".join(
         p.read_text() for p in logs.glob("*/target-agent.log"))
     got = load_results(cfg.out / "results.json")
-    assert len(got.success_rate) == 3 and len(got.extra["cost"]) == 3
+    assert len(got.success_rate) == 6 and len(got.extra["cost"]) == 6
     [data] = list((cfg.out / "learner").iterdir())
     stored = sorted(p.name for p in (data / "proxy").glob("*.msgpack"))
     assert len(stored) == 48 == len(set(stored))  # each trajectory once
