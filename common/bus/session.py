@@ -15,7 +15,7 @@ import zenoh
 from common.bus import wire
 from common.bus.keys import ANY, Keys
 from common.bus.presence import AliveEvent, Presence
-from common.bus.settings import DEFAULT_RUN_ID, ZenohSettings, open_session
+from common.bus.settings import DEFAULT_RUN_ID, NO_RETRY, Retry, ZenohSettings, open_session
 from common.bus.subscription import Subscription
 
 log = logging.getLogger(__name__)
@@ -53,10 +53,12 @@ class Bus:
         self._closed = False
 
     @classmethod
-    def open(cls, settings: ZenohSettings, run_id: str = DEFAULT_RUN_ID) -> Bus:
-        """Open a session with `settings` for run `run_id`."""
+    def open(cls, settings: ZenohSettings, run_id: str = DEFAULT_RUN_ID,
+             retry: Retry = NO_RETRY) -> Bus:
+        """Open a session with `settings` for run `run_id`, trying again on `retry`'s
+        schedule (services pass `SESSION_RETRY`: a router may be restarting)."""
         Keys(run_id)  # validate before opening anything
-        return cls(open_session(settings), run_id)
+        return cls(open_session(settings, retry), run_id)
 
     def __enter__(self) -> Bus:
         return self
@@ -156,12 +158,21 @@ class Bus:
 
     # -- liveliness
 
-    def declare_alive(self, role: str, robot: str) -> None:
+    def declare_alive(self, role: str, robot: str) -> Any:
         """Announce (role, robot) until this bus closes or the process dies; the token's key
         ends with this session's id, so that a second process of the same (role, robot) is seen
-        joining and leaving on its own."""
+        joining and leaving on its own. Returns the token (for `undeclare`)."""
         key = self.keys.alive(role, robot, str(self.session.info.zid()))
-        self._declare(self.session.liveliness().declare_token(key))
+        token = self.session.liveliness().declare_token(key)
+        self._declare(token)
+        return token
+
+    def undeclare(self, entity: Any) -> None:
+        """Undeclare one entity this bus declared (e.g. a token from `declare_alive`)."""
+        with self._lock:
+            if entity in self._declared:
+                self._declared.remove(entity)
+        quietly(entity.undeclare)
 
     def watch_alive(self, callback: Callable[[AliveEvent], None] | None = None) -> Presence:
         """Track the run's members, current ones included; see `Presence`."""
