@@ -3,6 +3,7 @@ demos, and give the optimiser its costs for each iteration.
 
     core = TargetCore(cfg, "arm4")
     core.offer_weights(msg)     # True if applied (a newer version), False if not; ValueError
+                                # if unusable or its version is far ahead of this clock
     core.add_demo(msg)          # True if new; ValueError if it does not fit the run
     if core.ready():            # first weights and every test demo are in
         costs = core.costs(env, iteration)   # common.run.pipeline.TargetCosts with the newest f̄
@@ -15,7 +16,8 @@ from __future__ import annotations
 
 import logging
 import threading
-from collections.abc import Mapping
+import time
+from collections.abc import Callable, Mapping
 
 import numpy as np
 
@@ -28,6 +30,12 @@ from common.run.pipeline import TargetCosts, demo_feature_targets
 from services.messages import check_demo, embedding_from_message, layout
 
 log = logging.getLogger(__name__)
+
+MAX_VERSION_AHEAD_MS = 10 * 60 * 1000
+"""How far a weights version (the learner's clock in ms at fit time) may be ahead of this
+target's clock: further is a forgery (or a clock gone wrong) and is refused, or a version of
+2**63-1 would shut out every genuine one for good. Ten minutes covers hosts whose clocks
+disagree by minutes."""
 
 
 class TestDemos:
@@ -76,10 +84,14 @@ class TestDemos:
 
 
 class WeightsSlot:
-    """The newest weights of one (source, target) pair; older or equal versions are refused."""
+    """The newest weights of one (source, target) pair; older or equal versions are refused,
+    and so are versions more than MAX_VERSION_AHEAD_MS ahead of ``clock`` (seconds since the
+    epoch, as ``time.time``)."""
 
-    def __init__(self, source: str, target: str, source_dim: int, target_dim: int) -> None:
+    def __init__(self, source: str, target: str, source_dim: int, target_dim: int,
+                 clock: Callable[[], float] = time.time) -> None:
         self.pair, self._dims = (source, target), (source_dim, target_dim)
+        self._clock = clock
         self._lock = threading.Lock()
         self.message: wire.EmbeddingWeights | None = None
         self.embedding: Embedding | None = None
@@ -100,6 +112,10 @@ class WeightsSlot:
         if (msg.source_robot, msg.target_robot) != self.pair:
             raise ValueError(f"weights for {msg.source_robot}→{msg.target_robot}, "
                              f"expected {self.pair[0]}→{self.pair[1]}")
+        ahead = msg.version - int(self._clock() * 1000)
+        if ahead > MAX_VERSION_AHEAD_MS:
+            raise ValueError(f"weights version {msg.version} is {ahead / 1000:.0f} s ahead of "
+                             f"this clock (at most {MAX_VERSION_AHEAD_MS / 1000:.0f} s)")
         if msg.version <= self.version:
             return False
         emb = embedding_from_message(msg)

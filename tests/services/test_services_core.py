@@ -33,7 +33,7 @@ from services.messages import (
     trajectory_id,
     weights_message,
 )
-from services.target_agent.core import TargetCore, WeightsSlot
+from services.target_agent.core import MAX_VERSION_AHEAD_MS, TargetCore, WeightsSlot
 from services.target_agent.main import TargetCheckpoint
 
 SRC = placeholder_header("t", "source-agent", "arm3")
@@ -213,6 +213,20 @@ def test_target_applies_only_newer_weights(tiny_cfg, tiny_skills) -> None:
     with pytest.raises(ValueError, match="lack the parts"):
         slot.offer(replace(msg, g_params={}, version=9))
     assert slot.version == 7
+
+
+def test_target_refuses_versions_far_ahead_of_its_clock(tiny_cfg, tiny_skills) -> None:
+    """A forged version of 2**63-1 would shut out every genuine one: it is refused (and the
+    service counts it), while a version a little ahead (another host's clock) is taken."""
+    now_ms = 1_800_000_000_000
+    msg = _weights(tiny_cfg, tiny_skills, now_ms)
+    slot = WeightsSlot("arm3", "arm4", 6, 8, clock=lambda: now_ms / 1000)
+    assert slot.offer(msg)
+    for forged in (2**63 - 1, now_ms + MAX_VERSION_AHEAD_MS + 1):
+        with pytest.raises(ValueError, match="ahead of this clock"):
+            slot.offer(replace(msg, version=forged))
+    assert slot.version == now_ms
+    assert slot.offer(replace(msg, version=now_ms + MAX_VERSION_AHEAD_MS))
 
 
 def test_target_feature_targets_match_inproc(tiny_cfg, tiny_skills) -> None:
