@@ -1,6 +1,7 @@
 """Start a transfer run on this machine.
 
     python run_local.py [options]            # router + source, learner, target as processes
+    python run_local.py --secure [DIR] [...] # the same over TLS, a user per role, router ACL
     python run_local.py --inproc [options]   # the whole experiment in one process
     python run_local.py --demo               # a scripted episode of every robot × task
 
@@ -29,6 +30,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                       help="run source, learner and target in this one process")
     mode.add_argument("--demo", action="store_true",
                       help="run a scripted episode of every robot × task and save image strips")
+    parser.add_argument("--secure", nargs="?", const="", default=None, metavar="DIR",
+                        help="secured mode: TLS, a user and certificate per role and the "
+                             "router's access control, with files made in DIR (default "
+                             "<out>/secure/<run-id>), or the user's own if DIR holds them "
+                             "(docs/services.md)")
     add_run_args(parser)
     return parse_run_args(parser, argv)
 
@@ -68,7 +74,8 @@ def main(argv: list[str] | None = None) -> int:
     if not ns.inproc:
         from services.launcher import run_distributed
 
-        return run_distributed(cfg, command, say=_say)
+        secure = None if ns.secure is None else Path(ns.secure or cfg.out / "secure")
+        return run_distributed(cfg, command, say=_say, secure=secure)
     run_inproc(cfg, say=_say, command=command, on_iteration=final_outputs_hook(cfg, say=_say))
     _say("wrote " + ", ".join(str(cfg.out / f) for f in (POLICIES_FILE, GIF_FILE, TRACKING_FILE)
                               if (cfg.out / f).is_file()))

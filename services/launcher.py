@@ -34,6 +34,7 @@ from common.run.experiment import RunConfig
 from common.run.threads import ONE_THREAD
 from common.run.views.animation import GIF_FILE
 from common.run.views.tracking import TRACKING_FILE
+from services import secure as sec
 
 log = logging.getLogger(__name__)
 REPO_ROOT = Path(__file__).resolve().parents[1]
@@ -213,14 +214,26 @@ class LocalRun:
     cfg: RunConfig
     run_id: str
     endpoint: str
+    secure: sec.SecureFiles | None = None
+    """The secured mode's files (services.secure); None: plain TCP, no access control."""
 
     @classmethod
-    def fresh(cls, cfg: RunConfig) -> LocalRun:
-        return cls(cfg, f"run-{uuid.uuid4().hex[:10]}", f"tcp/127.0.0.1:{_free_port()}")
+    def fresh(cls, cfg: RunConfig, secure: Path | None = None) -> LocalRun:
+        """A new run id and free port; with ``secure`` (a folder), TLS and its files there
+        (a fresh folder per run id unless it holds the user's files)."""
+        run_id = f"run-{uuid.uuid4().hex[:10]}"
+        if secure is None:
+            return cls(cfg, run_id, f"tcp/127.0.0.1:{_free_port()}")
+        endpoint = f"tls/127.0.0.1:{_free_port()}"
+        folder = secure if (secure / "router.json5").is_file() else secure / run_id
+        return cls(cfg, run_id, endpoint, sec.secure_files(
+            folder, endpoint, cfg.spec.source_robot, cfg.spec.target_robot))
 
     def service_argv(self, module: str, command: str, started: float) -> list[str]:
+        role = next(name for name, mod in SERVICES if mod == module)
         argv = ["-m", module, "--connect", self.endpoint, "--zenoh-mode", "client",
-                "--run-id", self.run_id, *run_config_argv(self.cfg)]
+                "--run-id", self.run_id, *sec.client_flags(self.secure, role),
+                *run_config_argv(self.cfg)]
         if module == "services.embedding_learner":
             argv += ["--data-dir", str((self.cfg.out / "learner" / self.run_id).resolve())]
         if module == "services.target_agent":
@@ -238,7 +251,8 @@ def _free_port() -> int:
 
 def _start_all(run: LocalRun, sup: Supervisor, command: str, say: Say) -> bool:
     """Router first (waiting for its "router up"), then the services; False on failure."""
-    router = sup.start("router", ["-m", "services.router", "--listen", run.endpoint])
+    router = sup.start("router", ["-m", "services.router", "--listen", run.endpoint,
+                                  *sec.router_flags(run.secure)])
     if not router.wait_line("router up", 30):
         say(f"router failed to start:\n{router.tail()}")
         return False
@@ -264,17 +278,23 @@ def _watch(sup: Supervisor, signals: _Signals, say: Say) -> int:
     return 128 + signals.received
 
 
-def run_distributed(cfg: RunConfig, command: str, say: Say = print) -> int:
-    """Run the experiment ``cfg`` as separate processes on this machine; the exit code."""
+def run_distributed(cfg: RunConfig, command: str, say: Say = print,
+                    secure: Path | None = None) -> int:
+    """Run the experiment ``cfg`` as separate processes on this machine; the exit code. With
+    ``secure`` (a folder), over TLS with a user per role and the router's access control."""
     signals = _Signals()
-    run = LocalRun.fresh(cfg)
+    run = LocalRun.fresh(cfg, secure)
     sup = Supervisor(cfg.out / "logs" / run.run_id)
     say(f"run {run.run_id}: router on {run.endpoint}, logs in {sup.log_dir}")
+    say(f"secured: TLS, a user per role, router access control; files in {run.secure.folder}"
+        if run.secure else "not secured: any process on this machine can connect to the "
+        "router and inject messages (run_local.py --secure: docs/services.md)")
     say(f"started run_local pid {os.getpid()}")
     try:
         if not _start_all(run, sup, command, say):
             return EXIT_FAILED
-        settings = ZenohSettings(mode="client", connect=(run.endpoint,))
+        settings = ZenohSettings(mode="client", connect=(run.endpoint,), config_file=None
+                                 if run.secure is None else str(run.secure.client_config("tool")))
         with Bus.open(settings, run.run_id) as bus:
             Monitor(bus, cfg, say)
             code = _watch(sup, signals, say)
