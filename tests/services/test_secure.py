@@ -99,9 +99,12 @@ def _intrude(files: SecureFiles, endpoint: str, run_id: str) -> tuple[list[bytes
             bus.session.declare_queryable(
                 bus.keys.latest_weights("arm3", "arm4"),
                 lambda q, m=marker: q.reply(q.key_expr, m))
-            for key in RUN_KEYS:   # a subscriber matches every key (the Collector's)
+            for key in RUN_KEYS:
                 key = f"{bus.keys.root}/{key}"
-                assert bus.wait_matched(key, 5.0), f"{name} never saw a subscriber of {key}"
+                # the tool may know who subscribes (a reader's right), so its puts do leave it
+                # and the router drops them; a user matching no subject learns nothing at all
+                if name == "tool":
+                    assert bus.wait_matched(key, 5.0), f"{name} never saw a subscriber of {key}"
                 bus.publish_bytes(key, marker)
     return markers, refused
 
