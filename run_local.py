@@ -36,7 +36,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                              "<out>/secure/<run-id>), or the user's own if DIR holds them "
                              "(docs/services.md)")
     add_run_args(parser)
-    return parse_run_args(parser, argv)
+    ns = parse_run_args(parser, argv)
+    if ns.secure is not None and (ns.inproc or ns.demo):
+        parser.error("--secure is for the distributed run (no --inproc, no --demo)")
+    return ns
 
 
 def _say(msg: str) -> None:
