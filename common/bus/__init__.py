@@ -20,7 +20,8 @@ re-sends until the receiver's `Ack` comes back.
 Modules: :mod:`~common.bus.wire` (the message schema and its msgpack codec, no Zenoh),
 :mod:`~common.bus.settings` (opening a session), :mod:`~common.bus.keys` (key expressions),
 :mod:`~common.bus.session` (:class:`Bus`), :mod:`~common.bus.subscription`,
-:mod:`~common.bus.presence` (liveliness), :mod:`~common.bus.reliable` (acknowledged sending).
+:mod:`~common.bus.presence` (liveliness), :mod:`~common.bus.reliable` (acknowledged sending),
+:mod:`~common.bus.security` (the secured mode's CA, certificates, credentials and configs).
 It imports nothing of the maths or the run layer.
 """
 
