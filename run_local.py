@@ -1,6 +1,7 @@
 """Start a transfer run on this machine.
 
     python run_local.py [options]            # router + source, learner, target as processes
+    python run_local.py --secure [DIR] [...] # the same over TLS, a user per role, router ACL
     python run_local.py --inproc [options]   # the whole experiment in one process
     python run_local.py --demo               # a scripted episode of every robot × task
 
@@ -35,8 +36,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     supervise.add_argument("--max-restarts", type=_non_negative, default=3, metavar="N",
                            help="restarts per child before the run fails (default 3; waits "
                                 "0.5 s doubling to 8 s)")
+    parser.add_argument("--secure", nargs="?", const="", default=None, metavar="DIR",
+                        help="secured mode: TLS, a user and certificate per role and the "
+                             "router's access control, with files made in DIR (default "
+                             "<out>/secure/<run-id>), or the user's own if DIR holds them "
+                             "(docs/services.md)")
     add_run_args(parser)
-    return parse_run_args(parser, argv)
+    ns = parse_run_args(parser, argv)
+    if ns.secure is not None and (ns.inproc or ns.demo):
+        parser.error("--secure is for the distributed run (no --inproc, no --demo)")
+    return ns
 
 
 def _non_negative(text: str) -> int:
@@ -83,7 +92,8 @@ def main(argv: list[str] | None = None) -> int:
         from services.supervisor import NO_RESTART, RestartPolicy
 
         policy = NO_RESTART if ns.no_restart else RestartPolicy(max_restarts=ns.max_restarts)
-        return run_distributed(cfg, command, say=_say, restart=policy)
+        secure = None if ns.secure is None else Path(ns.secure or cfg.out / "secure")
+        return run_distributed(cfg, command, say=_say, restart=policy, secure=secure)
     run_inproc(cfg, say=_say, command=command, on_iteration=final_outputs_hook(cfg, say=_say))
     _say("wrote " + ", ".join(str(cfg.out / f) for f in (POLICIES_FILE, GIF_FILE, TRACKING_FILE)
                               if (cfg.out / f).is_file()))
