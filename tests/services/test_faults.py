@@ -41,6 +41,14 @@ class Launcher(Child):
             time.sleep(0.05)
         raise AssertionError(f"no {text!r} within {timeout} s:\n{self.transcript()}")
 
+    def wait_count(self, text: str, n: int, timeout: float = RUN_S) -> None:
+        """Wait until ``n`` lines so far hold ``text`` (a second restart, a second "up")."""
+        deadline = time.monotonic() + timeout
+        while sum(text in line for line in list(self.output)) < n:
+            if self.proc.poll() is not None or time.monotonic() > deadline:
+                raise AssertionError(f"not {n} lines with {text!r}:\n{self.transcript()}")
+            time.sleep(0.05)
+
     def pid_of(self, name: str) -> int:
         """The pid of ``name``'s latest process ("started/restarted <name> pid N" lines)."""
         lines = [ln for ln in self.output if f"started {name} pid " in ln]
@@ -63,30 +71,41 @@ def _wait_in_file(folder: Path, pattern: str, text: str, timeout: float = 90.0) 
 
 
 def test_run_local_heals_each_kill_and_ends_as_undisturbed(run_cfg) -> None:
-    """Kill points: the source as soon as it is up; the router once the learner holds all 48
-    proxy demos (it fits and puts its weights while the router is down: issue 37's lost
-    put); the learner after iteration 1 and the target after iteration 2 (of 6). One kill of
-    each (not two: each restart costs a cold interpreter, ~5-10 s on 2 busy cores)."""
+    """Each of the four processes SIGKILLed twice, with no human step, at stated points of a
+    6-iteration run. First round: the source as soon as it is up; the router once the learner
+    holds all 48 proxy demos (it fits and puts its weights while the router is down: issue 37's
+    lost put); the learner after iteration 1 and the target after iteration 2. Second round:
+    the source once it is up again, the router after iteration 3, the learner after iteration 4,
+    the target after iteration 5. The run ends as the undisturbed one does."""
     cfg = replace(run_cfg, iterations=6)
     logs = cfg.out / "logs"
     with Launcher(["run_local.py", *run_config_argv(cfg)]) as run:
+        def kill(name: str, times: int) -> None:
+            run.kill_child(name)
+            run.wait_count(f"restarted {name} pid", times)
+
         run.wait_for("[up] source-agent")
-        run.kill_child("source-agent")
-        run.wait_for("restarted source-agent pid")
+        kill("source-agent", 1)
         _wait_in_file(logs, "*/embedding-learner.log", "48 in all")
-        run.kill_child("router")
-        run.wait_for("restarted router pid")
+        kill("router", 1)
         run.wait_for("iteration 1/6")
-        run.kill_child("embedding-learner")
+        kill("embedding-learner", 1)
         run.wait_for("iteration 2/6")
-        run.kill_child("target-agent")
-        for name in ("embedding-learner", "target-agent"):
-            run.wait_for(f"restarted {name} pid")
+        kill("target-agent", 1)
+        run.wait_count("[up] source-agent", 2)
+        kill("source-agent", 2)
+        run.wait_for("iteration 3/6")
+        kill("router", 2)
+        run.wait_for("iteration 4/6")
+        kill("embedding-learner", 2)
+        run.wait_for("iteration 5/6")
+        kill("target-agent", 2)
         run.wait_for("done:")
         assert run.wait(30) == 0, run.transcript()
         text = run.transcript()
     for name in ("source-agent", "router", "embedding-learner", "target-agent"):
-        assert f"restarted {name} pid" in text and f"{name} exited with -9" in text, text
+        assert text.count(f"restarted {name} pid") == 2, text
+        assert text.count(f"{name} exited with -9") == 2, text
     assert "target-agent resumed at iteration" in "".join(
         p.read_text() for p in logs.glob("*/target-agent.log"))
     got = load_results(cfg.out / "results.json")
