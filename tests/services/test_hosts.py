@@ -1,5 +1,6 @@
 """The services apart: each process in a network namespace of its own ("a host"), reaching its
-router across a veth link, and two routers peered so that each site's services need only their
+router across a veth link, in plain ``tcp/`` and in the secured mode (``tls/``, a certificate
+and credentials per role), and two routers peered so that each site's services need only their
 local router. Every run must end with the in-process run's curve, cost for cost.
 
 The namespaced tests skip, with the reason, where namespaces cannot be made (not root, no
@@ -13,12 +14,15 @@ import signal
 import subprocess
 from collections.abc import Callable, Iterator
 from dataclasses import replace
+from pathlib import Path
 
 import pytest
 
+from common.bus.security import SecureFiles
 from common.run.experiment import RunConfig
 from common.run.inproc import run_inproc
 from common.run.results import RunResults, load_results
+from services import secure as secure_cli
 from tests.services._netns import Netns, netns_unavailable
 from tests.services.conftest import service_args
 from tests.transport._procs import Child, loopback_endpoint
@@ -60,22 +64,24 @@ def netns(netns_ok: None) -> Iterator[Netns]:
 
 
 def _router(stack: contextlib.ExitStack, place: Place, name: str, listen: list[str],
-            connect: list[str] = ()) -> Child:
+            connect: list[str] = (), config: list[str] = ()) -> Child:
     args = ["-m", "services.router", *(f"--listen={e}" for e in listen),
-            *(f"--connect={e}" for e in connect)]
+            *(f"--connect={e}" for e in connect), *config]
     child = stack.enter_context(Child(place(name, args)))
     child.expect("router up", START_S)
     return child
 
 
 def _distributed_run(stack: contextlib.ExitStack, cfg: RunConfig, run_id: str, place: Place,
-                     routers: dict[str, str], late_target: bool = False) -> RunResults:
+                     routers: dict[str, str], late_target: bool = False,
+                     flags: Callable[[str], list[str]] = lambda _name: []) -> RunResults:
     """Learner, source and target, each placed by ``place`` and a client of
-    ``routers[its name]``; returns the target's results once it is done, after stopping the
-    other two cleanly. With ``late_target``, a second target started (where the first ran)
-    after the first is done must get the learner's latest weights by query, at once."""
+    ``routers[its name]`` (with ``flags(its name)`` added); returns the target's results once
+    it is done, after stopping the other two cleanly. With ``late_target``, a second target
+    started (where the first ran) after the first is done must get the learner's latest
+    weights by query, at once."""
     def start(name: str, module: str, *extra: str, run: RunConfig = cfg) -> Child:
-        args = ["-m", module, *service_args(run, routers[name], run_id), *extra]
+        args = ["-m", module, *service_args(run, routers[name], run_id), *flags(name), *extra]
         return stack.enter_context(Child(place(name, args)))
 
     learner = start("learner", "services.embedding_learner", "--data-dir",
@@ -124,6 +130,67 @@ def test_each_service_on_its_own_host_through_one_router(netns: Netns, run_cfg, 
         got = _distributed_run(stack, run_cfg, run_id, netns.argv,
                                dict.fromkeys(("source", "learner", "target"), endpoint))
         _stop(router)
+    _same_curve(got, reference)
+
+
+_TOOL = """
+import sys, threading
+from common.bus import Bus, ZenohSettings
+config, endpoint, run_id, marker = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4].encode()
+settings = ZenohSettings(mode="client", connect=(endpoint,), config_file=config)
+seen, genuine = [], threading.Event()
+def on_sample(sample):
+    seen.append(sample.payload.to_bytes())
+    genuine.set()
+with Bus.open(settings, run_id) as reader, Bus.open(settings, run_id) as writer:
+    reader.session.declare_subscriber(f"{reader.keys.root}/**", on_sample)
+    print("tool up", flush=True)
+    assert genuine.wait(180), "the tool saw nothing of the run"
+    for key in ("proxy/arm4/reach", "weights/arm3/arm4", "results/arm4"):
+        key = f"{writer.keys.root}/{key}"
+        assert writer.wait_matched(key, 10.0), f"no subscriber seen for {key}"
+        writer.publish_bytes(key, marker)
+    print("tool put", flush=True)
+    sys.stdin.readline()
+    print(f"tool saw {len(seen)} markers {seen.count(marker)}", flush=True)
+"""
+"""A client with the ``tool`` role, on a host of its own: it subscribes to the whole run (a
+reader's right), then, once it has seen the run's traffic, puts a marker on three run keys
+from a second session; at a line on stdin it says how many payloads it saw and how many were
+the marker (0 if the router dropped its puts)."""
+
+
+def test_secured_each_service_on_its_own_host(netns: Netns, run_cfg, run_id, reference,
+                                              tmp_path: Path) -> None:
+    """The LAN of the first test in the secured mode: ``python -m services.secure`` makes the
+    files for the router's address (its certificate names 10.77.0.1, the address the clients
+    dial), the router listens on ``tls/10.77.0.1`` with its config, each service connects
+    across the bridge with its role's config; a ``tool`` client on a fifth host reads the run
+    but its puts are dropped by the router."""
+    netns.lan("lan")
+    for i, name in enumerate(("router", "source", "learner", "target", "tool"), start=1):
+        netns.host(name, "lan", f"10.77.0.{i}/24")
+    endpoint = f"tls/10.77.0.1:{PORT}"
+    folder = tmp_path / "secure"
+    assert secure_cli.main([str(folder), "--listen", endpoint, "--host", "10.77.0.1"]) == 0
+    files = SecureFiles(folder.resolve())
+    roles = {"source": "source-agent", "learner": "embedding-learner", "target": "target-agent"}
+    marker = f"intruder tool {run_id}"
+    with contextlib.ExitStack() as stack:
+        router = _router(stack, netns.argv, "router", [],
+                         config=secure_cli.router_flags(files))
+        tool = stack.enter_context(Child(netns.argv("tool", [
+            "-c", _TOOL, str(files.client_config("tool")), endpoint, run_id, marker])))
+        tool.expect("tool up", START_S)
+        got = _distributed_run(stack, run_cfg, run_id, netns.argv,
+                               dict.fromkeys(roles, endpoint),
+                               flags=lambda name: secure_cli.client_flags(files, roles[name]))
+        tool.expect("tool put", 20)
+        tool.send()
+        seen, markers = map(int, tool.expect("tool saw", 20).split()[2::2])
+        assert tool.wait(20) == 0, tool.transcript()
+        _stop(router)
+    assert seen > 0 and markers == 0, (seen, markers)
     _same_curve(got, reference)
 
 
