@@ -265,12 +265,13 @@ class Target:
                ) -> None:
         """Write results.json and curve.png, then the final policies, episodes.gif
         (:mod:`common.run.views.animation`) and the embedding used last; send Results (re-sent a
-        while
-        until acked)."""
-        results, path = write_outputs(self.cfg, self.service.robot,
-                                      self.service.bus.keys.run_id, opt, logs,
+        while until acked); drop the checkpoint last, so that a target killed before then and
+        started again finishes from it instead of running again."""
+        run_id = self.service.bus.keys.run_id
+        results, path = write_outputs(self.cfg, self.service.robot, opt, logs,
                                       self.core.used_embedding, started, command)
         self.send_results(results)
+        TargetCheckpoint(self.cfg.out, run_id).remove()
         print(f"{ROLE} done: wrote {path}", flush=True)
 
     def send_results(self, results: RunResults) -> None:
@@ -283,12 +284,12 @@ class Target:
         sender.wait_all_acked(RESULTS_ACK_S)
 
 
-def write_outputs(cfg: RunConfig, robot: str, run_id: str, opt: ILQG,
+def write_outputs(cfg: RunConfig, robot: str, opt: ILQG,
                   logs: list[IterationLog], used: Embedding | None, started: float,
                   command: str) -> tuple[RunResults, Path]:
     """Write results.json, curve.png, the embedding used last, the final policies,
-    episodes.gif and tracking.png, then drop the checkpoint; no bus needed. Returns the
-    results and the path of results.json."""
+    episodes.gif and tracking.png; no bus needed (the caller drops the checkpoint once it is
+    done). Returns the results and the path of results.json."""
     env = cfg.make_env(robot, cfg.spec.test_task)
     results = run_results(cfg, env, logs, time.time() - started, command, "distributed")
     path = save_results(results, cfg.out)
@@ -298,7 +299,6 @@ def write_outputs(cfg: RunConfig, robot: str, run_id: str, opt: ILQG,
     written += save_final_outputs(cfg, opt.policies, say=log.warning, robot=robot)
     for file in written:
         print(f"{ROLE} wrote {file}", flush=True)
-    TargetCheckpoint(cfg.out, run_id).remove()
     return results, path
 
 
@@ -316,7 +316,8 @@ def finish_from_checkpoint(ns: argparse.Namespace, cfg: RunConfig, robot: str,
     started = checkpoint.started() or ns.started or time.time()
     print(f"{ROLE} resumed after its last iteration ({len(logs)}): writing the results from "
           f"{checkpoint.policies}", flush=True)
-    _results, path = write_outputs(cfg, robot, ns.run_id, opt, logs, used, started, command)
+    _results, path = write_outputs(cfg, robot, opt, logs, used, started, command)
+    checkpoint.remove()
     print(f"{ROLE} done: wrote {path}", flush=True)
     return True
 

@@ -58,47 +58,61 @@ class Launcher(Child):
         os.kill(self.pid_of(name), signal.SIGKILL)
 
 
-def _wait_in_file(folder: Path, pattern: str, text: str, timeout: float = 90.0) -> None:
-    """Wait until a file ``folder.glob(pattern)`` finds holds ``text`` (polling: another
-    process's log)."""
+def _log_text(folder: Path, pattern: str) -> str:
+    return "".join(p.read_text(errors="replace") for p in sorted(folder.glob(pattern)))
+
+
+def _wait_in_file(folder: Path, pattern: str, text: str, timeout: float = 90.0,
+                  after: int = 0) -> None:
+    """Wait until the files ``folder.glob(pattern)`` finds hold ``text`` past their first
+    ``after`` characters (polling: another process's log, appended to across restarts)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        for path in folder.glob(pattern):
-            if text in path.read_text(errors="replace"):
-                return
-        time.sleep(0.05)
+        if text in _log_text(folder, pattern)[after:]:
+            return
+        time.sleep(0.02)
     raise AssertionError(f"no {text!r} in {folder}/{pattern} within {timeout} s")
 
 
 def test_run_local_heals_each_kill_and_ends_as_undisturbed(run_cfg) -> None:
-    """Each of the four processes SIGKILLed twice, with no human step, at stated points of a
-    6-iteration run. First round: the source as soon as it is up; the router once the learner
-    holds all 48 proxy demos (it fits and puts its weights while the router is down: issue 37's
-    lost put); the learner after iteration 1 and the target after iteration 2. Second round:
-    the source once it is up again, the router after iteration 3, the learner after iteration 4,
-    the target after iteration 5. The run ends as the undisturbed one does."""
-    cfg = replace(run_cfg, iterations=6)
+    """Each of the four processes SIGKILLed twice, with no human step, under run_local's
+    supervision: the source as soon as it is up and again once its restart is up; the router
+    once the learner holds all 48 proxy demos (it fits and puts its weights while the router is
+    down: issue 37's lost put) and again while the target is down; the learner while the target
+    is down and again as soon as its restart is up; the target at its first iteration and again
+    at the first iteration its restart makes. Kill points follow the processes' own logs (the
+    tiny run's iterations take 0.1 s, and run_local's progress lines lag them). The run ends as
+    the undisturbed one does."""
+    cfg = replace(run_cfg, iterations=10)
     logs = cfg.out / "logs"
+    target_log, learner_log = "*/target-agent.log", "*/embedding-learner.log"
     with Launcher(["run_local.py", *run_config_argv(cfg)]) as run:
         def kill(name: str, times: int) -> None:
             run.kill_child(name)
             run.wait_count(f"restarted {name} pid", times)
 
+        def next_line(pattern: str, text: str) -> int:
+            """Wait for ``text`` in a log past what it holds now; the log's length before."""
+            mark = len(_log_text(logs, pattern))
+            _wait_in_file(logs, pattern, text, after=mark)
+            return mark
+
         run.wait_for("[up] source-agent")
         kill("source-agent", 1)
-        _wait_in_file(logs, "*/embedding-learner.log", "48 in all")
-        kill("router", 1)
-        run.wait_for("iteration 1/6")
-        kill("embedding-learner", 1)
-        run.wait_for("iteration 2/6")
-        kill("target-agent", 1)
         run.wait_count("[up] source-agent", 2)
         kill("source-agent", 2)
-        run.wait_for("iteration 3/6")
+        _wait_in_file(logs, learner_log, "48 in all")
+        kill("router", 1)
+        _wait_in_file(logs, target_log, "target-agent iteration 1/10")
+        mark = len(_log_text(logs, target_log))
+        run.kill_child("target-agent")
         kill("router", 2)
-        run.wait_for("iteration 4/6")
+        kill("embedding-learner", 1)
+        next_line(learner_log, "embedding-learner up")
         kill("embedding-learner", 2)
-        run.wait_for("iteration 5/6")
+        run.wait_count("restarted target-agent pid", 1)
+        _wait_in_file(logs, target_log, "target-agent resumed at iteration", after=mark)
+        next_line(target_log, "target-agent iteration ")
         kill("target-agent", 2)
         run.wait_for("done:")
         assert run.wait(30) == 0, run.transcript()
@@ -106,10 +120,9 @@ def test_run_local_heals_each_kill_and_ends_as_undisturbed(run_cfg) -> None:
     for name in ("source-agent", "router", "embedding-learner", "target-agent"):
         assert text.count(f"restarted {name} pid") == 2, text
         assert text.count(f"{name} exited with -9") == 2, text
-    assert "target-agent resumed at iteration" in "".join(
-        p.read_text() for p in logs.glob("*/target-agent.log"))
+    assert _log_text(logs, "*/target-agent.log").count("target-agent resumed at iteration") == 2
     got = load_results(cfg.out / "results.json")
-    assert len(got.success_rate) == 6 and len(got.extra["cost"]) == 6
+    assert len(got.success_rate) == 10 and len(got.extra["cost"]) == 10
     [data] = list((cfg.out / "learner").iterdir())
     stored = sorted(p.name for p in (data / "proxy").glob("*.msgpack"))
     assert len(stored) == 48 == len(set(stored))  # each trajectory once
