@@ -18,12 +18,14 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
-import torch
 
 from common.trajectory import Trajectory
+
+if TYPE_CHECKING:  # torch loads when a TorchResidual is first evaluated, not with the costs
+    import torch
 
 RAMPS = ("constant", "linear", "quadratic", "final_only")
 
@@ -159,6 +161,8 @@ class TorchResidual:
     index: slice | Sequence[int] | None = None
 
     def __call__(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+        import torch
+
         x = torch.as_tensor(traj.X, dtype=torch.float64)
         cols = np.arange(traj.dX)[slice(None) if self.index is None else self.index]
         sub = x[:, cols]
@@ -172,6 +176,8 @@ def batched_jacobian(fn: Callable[[torch.Tensor], torch.Tensor], x: torch.Tensor
                      ) -> tuple[np.ndarray, np.ndarray]:
     """``fn(x)`` ``[B, n]`` and its per-row Jacobians ``[B, n, d]`` for a row-wise ``fn`` of
     ``x`` ``[B, d]``: ``d`` forward-mode passes (one per input entry), vectorised by vmap."""
+    import torch
+
     B, d = x.shape
     basis = torch.eye(d, dtype=x.dtype)[:, None, :].expand(d, B, d)
 

@@ -1,5 +1,6 @@
-"""One entry point that fits any method on proxy data: `fit_embedding(method, data, ...)`, and
-the registry of methods it draws on (`register_method` adds one: docs/extending.md)."""
+"""One entry point that fits any method on proxy data: `fit_embedding(method, data, ...)`; the
+methods' names and the registry that adds one (`register_method`: docs/extending.md) are
+:mod:`common.embedding.registry`'s."""
 
 from __future__ import annotations
 
@@ -21,15 +22,13 @@ from common.embedding.kcca import KCCAConfig, fit_kcca
 from common.embedding.maps import EnsembleMap
 from common.embedding.normalize import DEFAULT_STD_FLOOR, Normalizer
 from common.embedding.pairing import Pairing, dtw_repair, same_pairs, time_pairing
+from common.embedding.registry import (
+    METHODS,
+    REGISTERED,
+    method_names,
+)
 from common.embedding.uma import UMAConfig, fit_uma
-from common.names import check_new_name
 
-METHODS = ("ifs", "random", "cca", "kcca-linear", "kcca-quad", "kcca-rbf", "uma", "direct",
-           "none")
-"""The built-in methods (the paper's and its baselines); `method_names` adds registered ones."""
-CANONICAL_METHODS = ("cca", "kcca-linear", "kcca-quad", "kcca-rbf")
-"""The built-in methods whose embedding is canonical directions, and so read the number to
-keep (`CCAConfig.feature_dim`); `canonical_method_names` adds those registered so."""
 MEMBER_SEED_STRIDE = 1000
 """Member k of an ensemble is fitted with seed ``seed + MEMBER_SEED_STRIDE · k``."""
 
@@ -61,30 +60,6 @@ Fit = Callable[["ProxyData", "Pairing", "EmbeddingConfig", int, Norms], FitResul
 """How a method fits: (proxy data, pairing, settings, seed, the two sides' normalisers) → fit.
 The normalisers are fitted already (on all proxy states of each robot); a fit maps the
 normalised states, and its `MappedEmbedding` holds them."""
-
-
-def register_method(name: str, fit: Fit, *, reads_cca_dim: bool = False) -> None:
-    """Make `fit` the method `name` for every command (a plugin's way to a new embedding
-    method: docs/extending.md). Its embedding must be made of the maps of
-    `common.embedding.maps`, so that it travels over the wire as plain arrays. With
-    `reads_cca_dim`, the fit reads `config.cca.feature_dim` (a run's `--cca-dim`), which then
-    counts for its runs as for CCA's (else a run of it ignores the option). Raises ValueError
-    if the name is taken or not of letters, digits, `_` and `-`."""
-    check_new_name("method", name, (*_FITS, "shaped"), also="_-")
-    _FITS[name] = fit
-    if reads_cca_dim:
-        _READS_CCA_DIM.append(name)
-
-
-def method_names() -> tuple[str, ...]:
-    """Every method `fit_embedding` knows: the built-in ones, then those registered."""
-    return tuple(_FITS)
-
-
-def canonical_method_names() -> tuple[str, ...]:
-    """The methods that read the number of canonical directions to keep (`cca`, `kcca-*`,
-    and those registered with `reads_cca_dim`)."""
-    return tuple(m for m in _READS_CCA_DIM if m in _FITS)
 
 
 def fit_embedding_logged(method: str, data: ProxyData, pairing: Pairing | None = None,
@@ -145,7 +120,7 @@ def _kcca(kind: str) -> Fit:
     return fit
 
 
-_FITS: dict[str, Fit] = {
+_BUILT_IN: dict[str, Fit] = {
     "ifs": lambda data, pairing, cfg, seed, norms: fit_ifs(data, pairing, cfg.ifs, seed, norms),
     "random": lambda data, pairing, cfg, seed, norms: fit_random(data, pairing, cfg.random, seed,
                                                                   norms),
@@ -156,13 +131,12 @@ _FITS: dict[str, Fit] = {
                                                                   norms),
     "none": lambda data, pairing, _cfg, _seed, norms: fit_none(data, pairing, norms),
 }
-assert tuple(_FITS) == METHODS
-_READS_CCA_DIM: list[str] = list(CANONICAL_METHODS)
+assert tuple(_BUILT_IN) == METHODS
 
 
 def _fit_one(method: str, data: ProxyData, pairing: Pairing, cfg: EmbeddingConfig, seed: int,
              norms: Norms) -> FitResult:
-    fit = _FITS.get(method)
+    fit = _BUILT_IN.get(method) or REGISTERED.get(method)
     if fit is None:
         raise ValueError(f"unknown embedding method {method!r}; choose one of {method_names()}")
     return fit(data, pairing, cfg, seed, norms)

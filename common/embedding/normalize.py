@@ -7,13 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from common.embedding.registry import check_velocity_weight
+
 DEFAULT_STD_FLOOR = 1e-3
-
-
-def check_velocity_weight(value: float) -> None:
-    """The velocities' weight W scales their spread down, so 0 < W ≤ 1 (1: plain)."""
-    if not 0.0 < value <= 1.0:
-        raise ValueError(f"velocity_weight must be in (0, 1], got {value}")
 
 
 @dataclass(frozen=True, eq=False)

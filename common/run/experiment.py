@@ -12,10 +12,14 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
-from common.embedding import CANONICAL_METHODS, canonical_method_names, method_names
-from common.embedding import METHODS as EMBEDDING_METHODS
-from common.embedding.normalize import check_velocity_weight
 from common.embedding.pairing import check_min_gain
+from common.embedding.registry import (
+    CANONICAL_METHODS,
+    canonical_method_names,
+    check_velocity_weight,
+    method_names,
+)
+from common.embedding.registry import METHODS as EMBEDDING_METHODS
 from common.envs import PAIRS, ROBOTS, Env, make_env
 from common.names import check_new_name
 from common.run.checks import at_least, positive, rule, writable_dir

@@ -11,11 +11,11 @@ from common.embedding import (
     FitResult,
     MappedEmbedding,
     embedding_from_params,
-    factory,
     fit_embedding,
     fit_embedding_em,
     method_names,
     register_method,
+    registry,
     time_pairing,
 )
 from common.embedding.maps import LinearMap
@@ -44,7 +44,7 @@ def data():
 def registered():
     register_method("first-dims", _first_dims)
     yield "first-dims"
-    factory._FITS.pop("first-dims")
+    registry.REGISTERED.pop("first-dims")
 
 
 def test_a_registered_method_fits_runs_and_travels(registered, data):
@@ -96,5 +96,5 @@ def test_a_method_registered_reading_cca_dim_gets_it_and_others_do_not(registere
         other = RunConfig(method=registered, cca_dim=3)
         assert other.canonical_directions is None and config_record(other)["cca_dim"] is None
     finally:
-        factory._FITS.pop("kept-dims")
+        registry.REGISTERED.pop("kept-dims")
     assert "kept-dims" not in canonical_method_names()
