@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import IO
 
 from common.bus import AliveEvent, Bus, ZenohSettings, wire
-from common.run.experiment import RunConfig
+from common.run.experiment import RunConfig, run_config_argv
 from common.run.threads import ONE_THREAD
 from common.run.views.animation import GIF_FILE
 from common.run.views.tracking import TRACKING_FILE
@@ -160,21 +160,6 @@ class Supervisor:
                 child.signal(signal.SIGKILL)
                 child.proc.wait()
             child.close()
-
-
-def run_config_argv(cfg: RunConfig) -> list[str]:
-    """The command-line options that give ``cfg`` back through ``add_run_args``."""
-    argv: list[str] = []
-    for f in dataclasses.fields(cfg):
-        value = getattr(cfg, f.name)
-        if value is None or value == ():
-            continue
-        flag = "--" + f.name.replace("_", "-")
-        if isinstance(value, tuple):
-            argv += [flag, *map(str, value)]
-        else:
-            argv += [flag, str(Path(value).resolve()) if isinstance(value, Path) else str(value)]
-    return argv
 
 
 class Monitor:

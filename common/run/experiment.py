@@ -353,9 +353,24 @@ def run_config_from_args(ns: argparse.Namespace) -> RunConfig:
     return RunConfig(**kwargs)
 
 
+def run_config_argv(cfg: RunConfig) -> list[str]:
+    """The command-line options that give ``cfg`` back through ``add_run_args``."""
+    argv: list[str] = []
+    for f in fields(cfg):
+        value = getattr(cfg, f.name)
+        if value is None or value == ():
+            continue
+        flag = "--" + f.name.replace("_", "-")
+        if isinstance(value, tuple):
+            argv += [flag, *map(str, value)]
+        else:
+            argv += [flag, str(Path(value).resolve()) if isinstance(value, Path) else str(value)]
+    return argv
+
+
 __all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "EMBEDDING_OPTIONS", "EXPERIMENTS",
            "EXPERIMENT_CHOICES", "METHODS", "METHOD_CHOICES", "NO_EMBEDDING", "RUN_GROUPS",
            "SIZE_OPTIONS", "TARGET_OPTIONS", "TRANSFER_SCALES", "LiveChoices", "method_choices",
            "AlphaSchedule", "ExperimentSpec", "Options", "RunConfig", "add_options",
            "add_plugin_args", "add_run_args", "parse_run_args", "register_experiment",
-           "run_config_from_args"]
+           "run_config_argv", "run_config_from_args"]

@@ -8,25 +8,60 @@ and the learned f and g (``embedding.npz``, :mod:`common.embedding.store`).
 
 from __future__ import annotations
 
+import contextlib
+import os
+import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from pathlib import Path
 
 from common.embedding import mean_step_offset
 from common.embedding.store import EMBEDDING_FILE, save_embedding
-from common.run.experiment import RunConfig
+from common.run.experiment import RunConfig, run_config_argv
 from common.run.pipeline import (
     TargetCosts,
     all_feature_targets,
     learn_embedding,
     proxy_data,
     proxy_skills,
+    proxy_specs,
     run_results,
     source_test_skill,
 )
 from common.run.results import RunResults, save_results
+from common.run.skills import cached_skill
+from common.run.threads import ONE_THREAD
 from common.run.views.embedding_quality import embedding_quality
 from common.trajopt.algorithm import ILQG, IterationLog
+
+_ROOT = Path(__file__).resolve().parents[2]
+
+
+@contextlib.contextmanager
+def skills_aside(cfg: RunConfig, robot: str, say: Callable[[str], None]) -> Iterator[None]:
+    """While the body runs, learn ``robot``'s proxy skills that the cache lacks in a worker
+    process (:mod:`common.run.skill_worker`), so a cold run uses two cores; nothing when the
+    cache holds them all. A worker that fails is said and costs nothing: the skills it did
+    not learn are learned here afterwards, as they would be without it."""
+    if all(cached_skill(spec, cfg.cache) is not None
+           for spec in proxy_specs(cfg, robot).values()):
+        yield
+        return
+    path = os.pathsep.join(p for p in (str(_ROOT), os.environ.get("PYTHONPATH")) if p)
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "common.run.skill_worker", robot, *run_config_argv(cfg)],
+        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        env={**ONE_THREAD, **os.environ, "PYTHONPATH": path})
+    say(f"{robot}: learning its proxy skills in a worker process (pid {worker.pid})")
+    try:
+        yield
+    finally:
+        out, _ = worker.communicate()
+        if worker.returncode != 0:
+            tail = "\n".join(out.splitlines()[-5:])
+            say(f"{robot}: the skill worker failed (exit {worker.returncode}); learning here:"
+                f"\n{tail}")
 
 
 def run_inproc(cfg: RunConfig, say: Callable[[str], None] = print,
@@ -40,9 +75,10 @@ def run_inproc(cfg: RunConfig, say: Callable[[str], None] = print,
     spec = cfg.spec
     emb, fbars, quality, pairing = None, None, None, None
     if cfg.uses_embedding:
-        source = proxy_skills(cfg, spec.source_robot, say)
+        with skills_aside(cfg, spec.target_robot, say):
+            source = proxy_skills(cfg, spec.source_robot, say)
+            source_test = source_test_skill(cfg, say)
         target = proxy_skills(cfg, spec.target_robot, say)
-        source_test = source_test_skill(cfg, say)
         fit = learn_embedding(cfg, proxy_data(cfg, source, target), say)
         emb, pairing = fit.embedding, {"version": fit.pairing.version,
                                        "mean_step_offset": mean_step_offset(fit.pairing)}

@@ -52,12 +52,17 @@ def skill_spec(cfg: RunConfig, robot: str, task: str, conditions: Sequence[int])
                      demos=cfg.samples, seed=cfg.seed, T=cfg.T)
 
 
+def proxy_specs(cfg: RunConfig, robot: str) -> dict[str, SkillSpec]:
+    """What ``robot``'s proxy skills are: one spec per proxy task, on the training conditions."""
+    return {task: skill_spec(cfg, robot, task, cfg.make_env(robot, task).train_conditions)
+            for task in cfg.proxy_tasks}
+
+
 def proxy_skills(cfg: RunConfig, robot: str, say: Say = _quiet) -> dict[str, Skill]:
     """``robot``'s proxy skills on the training conditions, learned or loaded from the cache."""
     out = {}
-    for task in cfg.proxy_tasks:
-        env = cfg.make_env(robot, task)
-        out[task] = learn_skill(skill_spec(cfg, robot, task, env.train_conditions), cfg.cache, say)
+    for task, spec in proxy_specs(cfg, robot).items():
+        out[task] = learn_skill(spec, cfg.cache, say)
         say(f"{robot}/{task}: proxy skill ready, demo success {out[task].success_rate:.2f}")
     return out
 
