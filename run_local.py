@@ -20,6 +20,7 @@ from common.run.threads import limit_threads
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    from common.run.checks import at_least, checked_type
     from common.run.experiment import add_run_args, parse_run_args
 
     parser = argparse.ArgumentParser(
@@ -33,7 +34,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     supervise = parser.add_argument_group("supervision (distributed runs)")
     supervise.add_argument("--no-restart", action="store_true",
                            help="fail the run as soon as a child dies (default: restart it)")
-    supervise.add_argument("--max-restarts", type=_non_negative, default=3, metavar="N",
+    supervise.add_argument("--max-restarts", type=checked_type(int, at_least(0), "max_restarts"),
+                           default=3, metavar="N",
                            help="restarts per child before the run fails (default 3; waits "
                                 "0.5 s doubling to 8 s)")
     parser.add_argument("--secure", nargs="?", const="", default=None, metavar="DIR",
@@ -46,13 +48,6 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     if ns.secure is not None and (ns.inproc or ns.demo):
         parser.error("--secure is for the distributed run (no --inproc, no --demo)")
     return ns
-
-
-def _non_negative(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text} is negative")
-    return value
 
 
 def _say(msg: str) -> None:

@@ -16,7 +16,6 @@ The baseline, measured in the same run: a message between the two clients before
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import subprocess
 import sys
@@ -25,19 +24,14 @@ import threading
 import time
 from pathlib import Path
 
-from common.bus import Bus, ZenohSettings, wire
-
 ROOT = Path(__file__).resolve().parents[1]
-ENV = {**os.environ, "PYTHONUNBUFFERED": "1",
-       "PYTHONPATH": os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)}
+sys.path.insert(0, str(ROOT))
 
+from common.bus import Bus, ZenohSettings, wire  # noqa: E402
+from common.run.threads import child_env  # noqa: E402
+from tests.transport._procs import loopback_endpoint  # noqa: E402
 
-def _free_endpoint() -> str:
-    import socket
-
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return f"tcp/127.0.0.1:{sock.getsockname()[1]}"
+ENV = child_env()
 
 
 def _start(argv: list[str], wait_for: str | None) -> tuple[subprocess.Popen, float]:
@@ -70,7 +64,7 @@ def _wait(cond: threading.Event, timeout: float = 60.0) -> None:
 
 def router_outage(tries: int) -> dict[str, list[float]]:
     """Kill and restart the router ``tries`` times; the three times per try (s)."""
-    endpoint = _free_endpoint()
+    endpoint = loopback_endpoint()
     router_argv = ["-m", "services.router", "--listen", endpoint]
     router, _ = _start(router_argv, "router up")
     settings = ZenohSettings(mode="client", connect=(endpoint,))
@@ -112,7 +106,7 @@ def router_outage(tries: int) -> dict[str, list[float]]:
 
 def service_restart(tries: int) -> list[float]:
     """Kill and restart an embedding learner ``tries`` times; start → token seen (s)."""
-    endpoint = _free_endpoint()
+    endpoint = loopback_endpoint()
     router, _ = _start(["-m", "services.router", "--listen", endpoint], "router up")
     settings = ZenohSettings(mode="client", connect=(endpoint,))
     joined = threading.Event()

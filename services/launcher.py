@@ -33,14 +33,13 @@ from typing import IO
 
 from common.bus import AliveEvent, Bus, ZenohSettings, wire
 from common.run.experiment import RunConfig, run_config_argv
-from common.run.threads import ONE_THREAD
+from common.run.threads import child_env
 from common.run.views.animation import GIF_FILE
 from common.run.views.tracking import TRACKING_FILE
 from services import secure as sec
 from services.supervisor import EXIT_DONE, EXIT_FAILED, RestartPolicy, Watchdog
 
 log = logging.getLogger(__name__)
-REPO_ROOT = Path(__file__).resolve().parents[1]
 SERVICES = (("source-agent", "services.source_agent"),
             ("embedding-learner", "services.embedding_learner"),
             ("target-agent", "services.target_agent"))
@@ -122,8 +121,7 @@ class Supervisor:
         log_dir.mkdir(parents=True, exist_ok=True)
         self.children: dict[str, Child] = {}
         self._argv: dict[str, list[str]] = {}
-        path = os.pathsep.join(p for p in (str(REPO_ROOT), os.environ.get("PYTHONPATH")) if p)
-        self._env = {**ONE_THREAD, **os.environ, "PYTHONUNBUFFERED": "1", "PYTHONPATH": path}
+        self._env = child_env()
 
     def start(self, name: str, argv: Sequence[str]) -> Child:
         """Start ``python argv...`` as ``name`` (its log: <log_dir>/<name>.log)."""

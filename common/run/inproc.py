@@ -9,12 +9,10 @@ and the learned f and g (``embedding.npz``, :mod:`common.embedding.store`).
 from __future__ import annotations
 
 import contextlib
-import os
 import subprocess
 import sys
 import time
 from collections.abc import Callable, Iterator
-from pathlib import Path
 
 from common.embedding import mean_step_offset
 from common.embedding.store import EMBEDDING_FILE, save_embedding
@@ -31,11 +29,9 @@ from common.run.pipeline import (
 )
 from common.run.results import RunResults, save_results
 from common.run.skills import cached_skill
-from common.run.threads import ONE_THREAD
+from common.run.threads import child_env
 from common.run.views.embedding_quality import embedding_quality
 from common.trajopt.algorithm import ILQG, IterationLog
-
-_ROOT = Path(__file__).resolve().parents[2]
 
 
 @contextlib.contextmanager
@@ -48,11 +44,10 @@ def skills_aside(cfg: RunConfig, robot: str, say: Callable[[str], None]) -> Iter
            for spec in proxy_specs(cfg, robot).values()):
         yield
         return
-    path = os.pathsep.join(p for p in (str(_ROOT), os.environ.get("PYTHONPATH")) if p)
     worker = subprocess.Popen(
         [sys.executable, "-m", "common.run.skill_worker", robot, *run_config_argv(cfg)],
         stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-        env={**ONE_THREAD, **os.environ, "PYTHONPATH": path})
+        env=child_env())
     say(f"{robot}: learning its proxy skills in a worker process (pid {worker.pid})")
     try:
         yield

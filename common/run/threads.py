@@ -10,11 +10,21 @@ distributed run give the same curve. Call :func:`limit_threads` before numpy or 
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
 def limit_threads() -> None:
     """Set each of ``ONE_THREAD`` in this process's environment where the user has not."""
     for key, value in ONE_THREAD.items():
         os.environ.setdefault(key, value)
+
+
+def child_env() -> dict[str, str]:
+    """The environment of a child Python process of this checkout (a service, a skill worker):
+    ``ONE_THREAD`` where the user has not set otherwise, unbuffered output, and this checkout
+    first on ``PYTHONPATH`` (so a child runs the same code, installed or not)."""
+    path = os.pathsep.join(p for p in (str(REPO_ROOT), os.environ.get("PYTHONPATH")) if p)
+    return {**ONE_THREAD, **os.environ, "PYTHONUNBUFFERED": "1", "PYTHONPATH": path}

@@ -241,8 +241,8 @@ class Target:
         self.core.restore_used(*used)
         if logs:
             log.info("resumed from %s after iteration %d", checkpoint.policies, len(logs))
-            print(f"{ROLE} resumed at iteration {len(logs) + 1}" if len(logs) < self.cfg.iterations
-                  else f"{ROLE} resumed after its last iteration ({len(logs)})", flush=True)
+            # (a checkpoint of every iteration was finished before: finish_from_checkpoint)
+            print(f"{ROLE} resumed at iteration {len(logs) + 1}", flush=True)
         for i in range(len(logs), self.cfg.iterations):
             with self.service.interruptible():
                 logs.append(opt.iterate(self.core.costs(env, i)))
