@@ -147,13 +147,31 @@ class PointResidual:
 
 
 @dataclass(frozen=True)
+class JacobianResidual:
+    """``fn(x_t[index]) − target_t`` for a function of (part of) the state that returns its own
+    Jacobian: ``fn`` maps ``[B, n_in]`` to values ``[B, n]`` and Jacobians ``[B, n, n_in]``
+    (a learned feature map's exact derivatives). ``index`` (a slice or index list of x, default
+    all of it) picks its input."""
+
+    fn: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+    target: np.ndarray
+    index: slice | Sequence[int] | None = None
+
+    def __call__(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+        cols = np.arange(traj.dX)[slice(None) if self.index is None else self.index]
+        y, J_sub = self.fn(traj.X[:, cols])
+        return _scattered(traj, cols, y - self.target, J_sub)
+
+
+@dataclass(frozen=True)
 class TorchResidual:
     """``fn(x_t[index]) − target_t`` for a differentiable torch function of (part of) the state.
 
     ``fn`` maps a batch ``[B, n_in]`` to ``[B, n]``; ``index`` (a slice or index list of x,
     default all of it) picks its input. The Jacobian comes from forward-mode autograd, one
     tangent per input entry, batched over steps, so its cost grows with ``n_in`` (small: an
-    agent state), not with ``n`` (a feature space). This is where learned features plug in.
+    agent state), not with ``n`` (a feature space). Functions that know their own Jacobian
+    are faster as a :class:`JacobianResidual`.
     """
 
     fn: Callable[[torch.Tensor], torch.Tensor]
@@ -165,11 +183,16 @@ class TorchResidual:
 
         x = torch.as_tensor(traj.X, dtype=torch.float64)
         cols = np.arange(traj.dX)[slice(None) if self.index is None else self.index]
-        sub = x[:, cols]
-        y, J_sub = batched_jacobian(self.fn, sub)
-        J = np.zeros((traj.T, y.shape[1], traj.dX))
-        J[:, :, cols] = J_sub
-        return y - self.target, J
+        y, J_sub = batched_jacobian(self.fn, x[:, cols])
+        return _scattered(traj, cols, y - self.target, J_sub)
+
+
+def _scattered(traj: Trajectory, cols: np.ndarray, d: np.ndarray, J_sub: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """The residual ``d`` with its Jacobian over the picked columns widened to the full state."""
+    J = np.zeros((traj.T, d.shape[1], traj.dX))
+    J[:, :, cols] = J_sub
+    return d, J
 
 
 def batched_jacobian(fn: Callable[[torch.Tensor], torch.Tensor], x: torch.Tensor
@@ -215,27 +238,31 @@ class L1L2Cost:
         d, J = self.residual(traj)
         wt = ramp_weights(self.ramp, traj.T, self.final_weight)
         wp = np.broadcast_to(np.asarray(self.wp, dtype=float), d.shape[1:])
-        l, ld, ldd = _l1l2(d, wp, self.l1, self.l2, self.alpha)
+        l, ld, diag, rank1, wd = _l1l2(d, wp, self.l1, self.l2, self.alpha)
         out = CostExpansion.zeros(traj.T, traj.dX, traj.dU)
         lx = np.einsum("tnx,tn->tx", J, ld)
-        lxx = np.swapaxes(J, 1, 2) @ (ldd @ J)   # Jᵀ ldd J: two matmuls, O(T n d (n + d))
+        # Jᵀ ldd J with ldd = diag(diag_t) − rank1_t·wd wdᵀ: O(T n d²), no [T, n, n] array.
+        Jt = np.swapaxes(J, 1, 2)
+        lxx = Jt @ (diag[:, :, None] * J)
+        if self.l1:
+            Jwd = np.einsum("tnx,tn->tx", J, wd)
+            lxx -= rank1[:, None, None] * (Jwd[:, :, None] * Jwd[:, None, :])
         return CostExpansion(wt * l, wt[:, None] * lx, out.lu,
                              wt[:, None, None] * lxx, out.luu, out.lux)
 
 
 def _l1l2(
     d: np.ndarray, wp: np.ndarray, l1: float, l2: float, alpha: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Value [T], gradient [T,n] and Hessian [T,n,n] of the l1+l2 penalty in the residual."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Value [T] and gradient [T,n] of the l1+l2 penalty in the residual, and its Hessian
+    ``diag(diag_t) − rank1_t·wd_t wd_tᵀ`` as ``diag`` [T,n], ``rank1`` [T] and ``wd`` [T,n]."""
     wd = wp * d
-    sq = np.sum(wp * d * d, axis=1)
+    sq = np.sum(wd * d, axis=1)
     root = np.sqrt(alpha + sq)
     l = 0.5 * l2 * sq + l1 * root
     ld = l2 * wd + l1 * wd / root[:, None]
-    eye = np.eye(d.shape[1]) * wp
-    ldd = (l2 + l1 / root)[:, None, None] * eye
-    ldd = ldd - l1 * np.einsum("tn,tm->tnm", wd, wd) / (root**3)[:, None, None]
-    return l, ld, ldd
+    diag = (l2 + l1 / root)[:, None] * wp
+    return l, ld, diag, l1 / root**3, wd
 
 
 @dataclass(frozen=True)

@@ -104,6 +104,13 @@ class MappedEmbedding:
         """g on a tensor [..., d_T] -> [..., k], differentiable."""
         return self.map_T.forward(self.norm_T.torch(x))
 
+    def g_jacobian(self, s_T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """g of target states ``[B, d_T]`` and its Jacobians ``[B, k, d_T]`` with respect to
+        the raw state, in float64 numpy (the transfer cost's expansion; no autograd)."""
+        x = np.asarray(s_T, dtype=np.float64)
+        y, J = self.map_T.jacobian(self.norm_T(x))
+        return y, J / self.norm_T.std
+
     def f(self, s_S: np.ndarray) -> np.ndarray:
         return _numpy_apply(self.f_torch, s_S)
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from common.costs import batched_jacobian
 from common.embedding.kernels import KernelSpec, kernel
 
 Meta = dict[str, str | int | float]
@@ -67,6 +68,10 @@ class LinearMap:
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return x @ _t(self.W, x) + _t(self.b, x)
 
+    def jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Features ``[B, k]`` of ``x [B, d]`` and their Jacobians ``[B, k, d]``."""
+        return x @ self.W + self.b, np.broadcast_to(self.W.T, (len(x), *self.W.T.shape))
+
     def to_params(self) -> dict[str, np.ndarray]:
         return {"W": self.W, "b": self.b}
 
@@ -93,6 +98,23 @@ class MLPMap:
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return mlp_forward([_t(w, x) for w in self.weights], [_t(b, x) for b in self.biases], x)
+
+    def jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Features ``[B, k]`` of ``x [B, d]`` and their exact Jacobians ``[B, k, d]``: the
+        layers' transposed weights chained through the ReLUs' 0/1 slopes (0 at 0, as in
+        torch), from the input side, so each product is ``[B, width, d]``."""
+        h, J = x, None
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            pre = h @ w + b
+            J = np.broadcast_to(w.T, (len(x), *w.T.shape)) if J is None else w.T @ J
+            if i < last:
+                on = pre > 0
+                h = np.where(on, pre, 0.0)
+                J = J * on[:, :, None]
+            else:
+                h = pre
+        return h, J
 
     def to_params(self) -> dict[str, np.ndarray]:
         out = {f"W{i}": w for i, w in enumerate(self.weights)}
@@ -127,6 +149,10 @@ class KernelMap:
         k = k - _t(self.col_mean, x) - k.mean(-1, keepdim=True) + self.all_mean
         return k @ _t(self.coef, x)
 
+    def jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Features and Jacobians as the other maps give them, by forward-mode autograd."""
+        return batched_jacobian(self.forward, torch.as_tensor(x, dtype=torch.float64))
+
     def to_params(self) -> dict[str, np.ndarray]:
         return {"basis": self.basis, "coef": self.coef, "col_mean": self.col_mean,
                 "all_mean": np.asarray([self.all_mean])}
@@ -154,6 +180,13 @@ class EnsembleMap:
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         scale = float(np.sqrt(len(self.members)))
         return torch.cat([m.forward(x) for m in self.members], dim=-1) / scale
+
+    def jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The members' features and Jacobians side by side, divided by √K."""
+        parts = [m.jacobian(x) for m in self.members]
+        scale = float(np.sqrt(len(self.members)))
+        return (np.concatenate([y for y, _ in parts], axis=-1) / scale,
+                np.concatenate([J for _, J in parts], axis=1) / scale)
 
     def to_params(self) -> dict[str, np.ndarray]:
         return {f"m{i}.{name}": a for i, m in enumerate(self.members)

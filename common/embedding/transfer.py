@@ -2,8 +2,8 @@
 
 The target's per-step feature goal f̄_t is the mean of f over the source's test-task trajectories
 of one condition; its transfer cost l_t = ½ α ‖g(x_t) − f̄_t‖² is a cost of the full state
-whose expansion (autograd Jacobian J_t of g, Gauss–Newton: l_x = α Jᵀ(g − f̄), l_xx = α JᵀJ) is
-:class:`common.costs.TorchResidual`'s.
+whose expansion (the Jacobian J_t of g, Gauss–Newton: l_x = α Jᵀ(g − f̄), l_xx = α JᵀJ) is
+:class:`common.costs.JacobianResidual`'s.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from common.costs import L1L2Cost, TorchResidual
+from common.costs import JacobianResidual, L1L2Cost, TorchResidual
 from common.embedding.data import TrajKey
 from common.embedding.embedding import Embedding
 
@@ -39,12 +39,15 @@ def condition_feature_targets(emb: Embedding, trajectories: Mapping[TrajKey, np.
 def transfer_cost(emb: Embedding, fbar: np.ndarray, state_index: StateIndex,
                   weight: float = 1.0) -> L1L2Cost:
     """The transfer cost l_t = ½ weight ‖g(x_t[state_index]) − f̄_t‖² as a cost of the full
-    iLQG state, expanded by :class:`common.costs.TorchResidual` (batched autograd Jacobian,
-    Gauss–Newton Hessian).
+    iLQG state, Gauss–Newton expanded: with the embedding's own exact Jacobians
+    (``g_jacobian``, :class:`common.costs.JacobianResidual`) where it has them, else by
+    batched autograd (:class:`common.costs.TorchResidual`).
 
     `state_index` picks the agent state s_r (g's input) out of the full state; the other
     entries of l_x and l_xx are zero.
     """
     index = state_index if isinstance(state_index, slice) else list(state_index)
-    return L1L2Cost(TorchResidual(emb.g_torch, np.asarray(fbar, dtype=np.float64), index),
-                    wp=weight)
+    fbar = np.asarray(fbar, dtype=np.float64)
+    if hasattr(emb, "g_jacobian"):  # exact numpy Jacobians (every built-in method)
+        return L1L2Cost(JacobianResidual(emb.g_jacobian, fbar, index), wp=weight)
+    return L1L2Cost(TorchResidual(emb.g_torch, fbar, index), wp=weight)

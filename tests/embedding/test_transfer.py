@@ -1,10 +1,13 @@
 """The transfer cost's expansion (value, gradient, Gauss–Newton Hessian) against finite
 differences, and the source feature targets."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
 
+from common.costs import JacobianResidual, TorchResidual
 from common.embedding import (
     EmbeddingConfig,
     TrajKey,
@@ -14,6 +17,7 @@ from common.embedding import (
     transfer_cost,
 )
 from common.embedding.ifs import IFSConfig
+from common.embedding.registry import METHODS
 from common.trajectory import Trajectory
 
 from .synthetic import D_T, two_view_data
@@ -103,3 +107,19 @@ def test_source_feature_targets_are_the_per_step_mean(setup):
     assert fbar.shape == (5, emb.feature_dim)
     with pytest.raises(ValueError):
         mean_source_features(emb, [np.zeros((5, 6)), np.zeros((4, 6))])
+
+
+@pytest.mark.parametrize("method", [m for m in METHODS if m != "none"] + ["ifs-ensemble"])
+def test_exact_jacobians_equal_autograd(setup, method):
+    """Every built-in map's own Jacobian (the transfer cost's fast path) equals forward-mode
+    autograd's through the same torch forward."""
+    data, x = setup
+    members = 2 if method.endswith("-ensemble") else 1
+    config = dataclasses.replace(SMALL, members=members)
+    emb = fit_embedding(method.removesuffix("-ensemble"), data, config=config, seed=3)
+    fbar = np.random.default_rng(2).normal(size=(len(x), emb.feature_dim))
+    fast = JacobianResidual(emb.g_jacobian, fbar, SLICE)(_traj(x))
+    slow = TorchResidual(emb.g_torch, fbar, SLICE)(_traj(x))
+    for a, b in zip(fast, slow, strict=True):
+        np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-12)
+    assert isinstance(transfer_cost(emb, fbar, SLICE).residual, JacobianResidual)
