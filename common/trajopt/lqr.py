@@ -19,8 +19,12 @@ from common.costs import CostExpansion
 from common.trajectory import Trajectory
 from common.trajopt.dynamics import LinearDynamics
 from common.trajopt.policy import LinearGaussianPolicy
-from common.trajopt.riccati import NotPositiveDefiniteError
-from common.trajopt.riccati import backward as riccati_backward
+from common.trajopt.riccati import (
+    NotPositiveDefiniteError,
+    backward_homogeneous,
+    homogeneous_cost,
+    homogeneous_dynamics,
+)
 
 
 class TrajOptError(RuntimeError):
@@ -62,16 +66,48 @@ class QuadraticCost:
                              np.mean([p.cc for p in parts], axis=0))
 
 
-def augmented_cost(
-    cost: QuadraticCost, prev: LinearGaussianPolicy, eta: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """``C/η − log p̄(u|x)`` up to a constant: adds ``[[K̄ᵀP̄K̄, −K̄ᵀP̄], [−P̄K̄, P̄]]`` and
-    ``[K̄ᵀP̄k̄; −P̄k̄]`` with ``P̄`` the previous policy's precision."""
+def augmentation(prev: LinearGaussianPolicy) -> tuple[np.ndarray, np.ndarray]:
+    """``M, v`` of ``−log p̄(u|x)`` up to a constant: ``[[K̄ᵀP̄K̄, −K̄ᵀP̄], [−P̄K̄, P̄]]`` and
+    ``[K̄ᵀP̄k̄; −P̄k̄]`` with ``P̄`` the previous policy's precision (independent of ``η``)."""
     K, P, k = prev.K, prev.inv_pol_covar, prev.k
     KtP = np.swapaxes(K, 1, 2) @ P
     M = np.block([[KtP @ K, -KtP], [-np.swapaxes(KtP, 1, 2), P]])
     v = np.concatenate([np.einsum("txu,tu->tx", KtP, k), -np.einsum("tuv,tv->tu", P, k)], axis=1)
+    return M, v
+
+
+def augmented_cost(
+    cost: QuadraticCost, prev: LinearGaussianPolicy, eta: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``C/η − log p̄(u|x)`` up to a constant: ``C/η + M`` and ``c/η + v`` (:func:`augmentation`)."""
+    M, v = augmentation(prev)
     return cost.Cm / eta + M, cost.cv / eta + v
+
+
+class _Update:
+    """What every backward pass of one update shares, built once: the cost and the
+    augmentation in homogeneous form (``C̃(η) = C̃/η + M̃``) and the homogeneous dynamics."""
+
+    def __init__(self, cost: QuadraticCost, dyn: LinearDynamics, prev: LinearGaussianPolicy):
+        dX = dyn.dX
+        self.cost, self.dyn, self.prev = cost, dyn, prev
+        self.Ch = homogeneous_cost(cost.Cm, cost.cv, dX)
+        self.Mh = homogeneous_cost(*augmentation(prev), dX)
+        self.Fh = homogeneous_dynamics(dyn.F, dyn.f)
+
+    def backward(self, eta: float, del0: float, max_eta: float) -> tuple[LinearGaussianPolicy,
+                                                                           float]:
+        """:func:`backward` on the shared parts."""
+        eta0, delta = eta, del0
+        while True:
+            try:
+                g = backward_homogeneous(self.Ch / eta + self.Mh, self.Fh)
+                return LinearGaussianPolicy.from_precision(g.K, g.k, g.inv_pol_covar), eta
+            except NotPositiveDefiniteError:
+                eta = eta0 + delta
+                delta *= 2
+                if eta >= max_eta:
+                    _raise_hopeless(self.cost, self.dyn, max_eta)
 
 
 def backward(
@@ -87,17 +123,7 @@ def backward(
     If ``Q_uu`` is not positive definite, ``η`` grows (``η0 + δ``, ``δ`` doubling from ``del0``)
     and the pass restarts; at ``η ≥ max_eta`` it raises :class:`TrajOptError`.
     """
-    eta0, delta = eta, del0
-    while True:
-        C, c = augmented_cost(cost, prev, eta)
-        try:
-            g = riccati_backward(C, c, dyn.F, dyn.f)
-            return LinearGaussianPolicy.from_precision(g.K, g.k, g.inv_pol_covar), eta
-        except NotPositiveDefiniteError:
-            eta = eta0 + delta
-            delta *= 2
-            if eta >= max_eta:
-                _raise_hopeless(cost, dyn, max_eta)
+    return _Update(cost, dyn, prev).backward(eta, del0, max_eta)
 
 
 def _raise_hopeless(cost: QuadraticCost, dyn: LinearDynamics, max_eta: float) -> None:
@@ -111,21 +137,28 @@ def _raise_hopeless(cost: QuadraticCost, dyn: LinearDynamics, max_eta: float) ->
 
 def forward(policy: LinearGaussianPolicy, dyn: LinearDynamics) -> tuple[np.ndarray, np.ndarray]:
     """State-action marginals ``mu [T, dX+dU]``, ``sigma [T, dX+dU, dX+dU]`` of the policy under
-    the fitted dynamics, from the fitted initial-state Gaussian."""
-    T, dX, dU = policy.T, policy.dX, policy.dU
-    mu, sigma = np.zeros((T, dX + dU)), np.zeros((T, dX + dU, dX + dU))
-    mx, Sxx = dyn.x0mu, dyn.x0sigma
-    for t in range(T):
-        K = policy.K[t]
-        SKt = Sxx @ K.T
-        sigma[t, :dX, :dX], sigma[t, :dX, dX:] = Sxx, SKt
-        sigma[t, dX:, :dX], sigma[t, dX:, dX:] = SKt.T, K @ SKt + policy.pol_covar[t]
-        mu[t, :dX], mu[t, dX:] = mx, K @ mx + policy.k[t]
-        if t < T - 1:
-            Fm = dyn.F[t]
-            mx = Fm @ mu[t] + dyn.f[t]
-            Sxx = Fm @ sigma[t] @ Fm.T + dyn.dyn_covar[t]
-            Sxx = 0.5 * (Sxx + Sxx.T)
+    the fitted dynamics, from the fitted initial-state Gaussian.
+
+    Only the state's moments are propagated step by step, through the closed loop
+    ``x' = (F_x + F_u K) x + F_u k + f`` with noise ``F_u Σ F_uᵀ + Σ^dyn`` (all built at once);
+    the actions' moments follow from them for every step together.
+    """
+    T, dX = policy.T, policy.dX
+    K, k = policy.K, policy.k
+    Fx, Fu = dyn.F[:, :, :dX], dyn.F[:, :, dX:]
+    A = Fx + Fu @ K
+    b = (Fu @ k[:, :, None])[:, :, 0] + dyn.f
+    W = Fu @ policy.pol_covar @ np.swapaxes(Fu, 1, 2) + dyn.dyn_covar
+    AT = np.swapaxes(A, 1, 2)
+    Sxx, mx = np.empty((T, dX, dX)), np.empty((T, dX))
+    Sxx[0], mx[0] = dyn.x0sigma, dyn.x0mu
+    for t in range(T - 1):
+        Sxx[t + 1] = A[t] @ Sxx[t] @ AT[t] + W[t]
+        mx[t + 1] = A[t] @ mx[t] + b[t]
+    Sxx = 0.5 * (Sxx + np.swapaxes(Sxx, 1, 2))
+    SKt = Sxx @ np.swapaxes(K, 1, 2)
+    sigma = np.block([[Sxx, SKt], [np.swapaxes(SKt, 1, 2), K @ SKt + policy.pol_covar]])
+    mu = np.concatenate([mx, (K @ mx[:, :, None])[:, :, 0] + k], axis=1)
     return mu, sigma
 
 
@@ -137,10 +170,10 @@ def kl_divergence(
     mx, Sxx = mu[:, :dX], sigma[:, :dX, :dX]
     P = old.inv_pol_covar
     dK, dk = new.K - old.K, new.k - old.k
-    dmean = np.einsum("tux,tx->tu", dK, mx) + dk
-    quad = np.einsum("tu,tuv,tv->t", dmean, P, dmean)
-    spread = np.einsum("tuv,tvx,txy,tuy->t", P, dK, Sxx, dK)
-    trace = np.einsum("tuv,tvu->t", P, new.pol_covar)
+    dmean = (dK @ mx[:, :, None])[:, :, 0] + dk
+    quad = np.sum(dmean * (P @ dmean[:, :, None])[:, :, 0], axis=1)
+    spread = np.sum((P @ dK @ Sxx) * dK, axis=(1, 2))
+    trace = np.sum(P * new.pol_covar, axis=(1, 2))  # both symmetric
     logdet_old = 2 * np.sum(np.log(np.diagonal(old.chol_pol_covar, axis1=1, axis2=2)), axis=1)
     logdet_new = 2 * np.sum(np.log(np.diagonal(new.chol_pol_covar, axis1=1, axis2=2)), axis=1)
     kl = 0.5 * (trace + quad + spread - dU + logdet_old - logdet_new)
@@ -194,8 +227,9 @@ def kl_constrained_update(
     target_kl: float,
     search: EtaSearch = EtaSearch(),
 ) -> LQRResult:
-    """Search ``η`` (from the last one: ×10 steps until the target is bracketed, then geometric
-    bisection) until ``KL(p_new ‖ p_prev)`` lies within ``tol`` of ``target_kl``.
+    """Search ``η`` (from the last one: ×10 steps until the target is bracketed, then the
+    secant of ``log KL`` against ``log η``, kept inside the bracket) until
+    ``KL(p_new ‖ p_prev)`` lies within ``tol`` of ``target_kl``.
 
     Returns the accepted update, or when the tries run out the closest one whose KL is below the
     target (else the last). With the bound slack even at ``min_eta``, that update is returned.
@@ -204,18 +238,20 @@ def kl_constrained_update(
     works at all, the update is a zero step: the previous policy, KL 0, ``kept`` set (NaNs in
     the dynamics or the cost still raise :class:`TrajOptError`).
     """
+    update = _Update(cost, dyn, prev)
     lo, hi = search.min_eta, search.max_eta
-    lo_seen = hi_seen = False  # whether lo / hi are measured ηs or just the bracket's ends
+    lo_kl = hi_kl = None  # the KL measured at lo / hi (None: lo / hi is no measured η)
+    lo_seen = hi_seen = False  # whether lo / hi are usable ηs (a cap from a failure is not)
     eta = float(np.clip(eta, lo, hi))
     best, result = None, None
     for tries in range(1, search.max_tries + 1):
         try:
-            policy, eta_used = backward(cost, dyn, prev, eta, search.del0, search.max_eta)
+            policy, eta_used = update.backward(eta, search.del0, search.max_eta)
         except IllConditionedError:
             if not lo_seen:  # no η at all has worked (the pass itself raised η up to the cap)
                 return LQRResult(prev, eta, 0.0, target_kl, tries, kept=True)
-            hi, hi_seen = eta, True
-            eta = np.sqrt(lo * hi)
+            hi, hi_seen, hi_kl = eta, True, None
+            eta = _next_eta(lo, hi, lo_kl, hi_kl, target_kl)
             continue
         mu, sigma = forward(policy, dyn)
         kl = kl_divergence(mu, sigma, policy, prev)
@@ -223,20 +259,36 @@ def kl_constrained_update(
         if abs(kl - target_kl) < search.tol * target_kl:
             return result
         if eta_used > eta:  # smaller ηs have no positive-definite solution
-            lo, lo_seen = eta_used, True
+            lo, lo_seen, lo_kl = eta_used, True, kl
         if kl < target_kl:
             if best is None or kl > best.kl:
                 best = result
             if eta_used <= lo:  # the bound is slack at the smallest usable η
                 return result
-            hi, hi_seen = eta_used, True
-            eta = np.sqrt(lo * hi) if lo_seen else max(0.1 * hi, lo)
+            hi, hi_seen, hi_kl = eta_used, True, kl
+            eta = _next_eta(lo, hi, lo_kl, hi_kl, target_kl) if lo_seen else max(0.1 * hi, lo)
         else:
             if eta_used >= hi:
                 break
-            lo, lo_seen = eta_used, True
-            eta = np.sqrt(lo * hi) if hi_seen else min(10.0 * lo, hi)
+            lo, lo_seen, lo_kl = eta_used, True, kl
+            eta = _next_eta(lo, hi, lo_kl, hi_kl, target_kl) if hi_seen else min(10.0 * lo, hi)
     return best if best is not None else result
+
+
+def _next_eta(lo: float, hi: float, lo_kl: float | None, hi_kl: float | None,
+              target_kl: float) -> float:
+    """The next ``η`` inside the bracket ``(lo, hi)``: where the line through
+    ``(log lo, log KL(lo))`` and ``(log hi, log KL(hi))`` meets ``log target`` (the KL falls
+    about as a power of ``η``), kept at least a tenth of the bracket's width (in ``log η``)
+    from either end so that the bracket keeps shrinking; the geometric mean when a KL is
+    unknown or not positive."""
+    a, b = np.log(lo), np.log(hi)
+    if lo_kl is None or hi_kl is None or not (lo_kl > hi_kl > 0):
+        return float(np.exp(0.5 * (a + b)))
+    ka, kb = np.log(lo_kl), np.log(hi_kl)
+    x = a + (ka - np.log(target_kl)) * (b - a) / (ka - kb)
+    margin = 0.1 * (b - a)
+    return float(np.exp(np.clip(x, a + margin, b - margin)))
 
 
 def adapt_step_mult(

@@ -96,3 +96,107 @@ def backward(C: np.ndarray, c: np.ndarray, F: np.ndarray, f: np.ndarray) -> Gain
         Vxx, vx = value_from_q(Q, q, K[t], k[t], dX)
         Quu[t], Vxx_all[t], vx_all[t] = Q[dX:, dX:], Vxx, vx
     return Gains(K, k, Quu, Vxx_all, vx_all)
+
+
+def homogeneous_cost(C: np.ndarray, c: np.ndarray, dX: int) -> np.ndarray:
+    """``C, c`` as one matrix ``[T, n+1, n+1]`` over ``z̃ = [x; 1; u]`` (``n = dX+dU``), so that
+    ``½ z̃ᵀC̃z̃ = ½ zᵀCz + cᵀz``: the linear term rides in the row and column of the constant."""
+    T, n = c.shape
+    Ch = np.zeros((T, n + 1, n + 1))
+    idx = np.r_[0:dX, dX + 1:n + 1]  # where z's entries go in z̃
+    Ch[:, idx[:, None], idx[None, :]] = C
+    Ch[:, dX, idx] = c
+    Ch[:, idx, dX] = c
+    return Ch
+
+
+def homogeneous_dynamics(F: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """``F, f`` as one map ``[T, dX+1, n+1]`` from ``z̃ = [x; 1; u]`` to ``x̃' = [x'; 1]``."""
+    T, dX, n = F.shape
+    Fh = np.zeros((T, dX + 1, n + 1))
+    Fh[:, :dX, :dX], Fh[:, :dX, dX], Fh[:, :dX, dX + 1:] = F[:, :, :dX], f, F[:, :, dX:]
+    Fh[:, dX, dX] = 1.0
+    return Fh
+
+
+def backward_homogeneous(Ch: np.ndarray, Fh: np.ndarray) -> Gains:
+    """The sweep of :func:`backward` on :func:`homogeneous_cost` ``Ch [..., T, n+1, n+1]`` and
+    :func:`homogeneous_dynamics` ``Fh [T, dX+1, n+1]``: the same result to round-off with far
+    fewer numpy calls per step, for a batch of costs at once (leading axes of ``Ch``; the
+    gains then carry them too).
+
+    In homogeneous coordinates ``Q̃ = C̃ + F̃ᵀṼF̃`` carries ``Q`` and ``q`` at once and one solve
+    gives ``[K k] = −Q_uu⁻¹Q̃_u,x̃``. ``Q_uu``'s positive definiteness is tested once, on every
+    step together, after the sweep: a step after (in sweep order) an indefinite one is garbage
+    that is never returned, because the first failing step in sweep order is found and raised.
+    A batch fails as a whole (use :func:`first_failures` to tell its members apart).
+
+    Raises:
+        NotPositiveDefiniteError: at the first step (from ``T−1`` down) whose ``Q_uu`` is not
+            positive definite.
+    """
+    Quu, gains, Vh = _sweep(Ch, Fh)
+    bad = first_failures(Quu)
+    if np.any(bad >= 0):
+        raise NotPositiveDefiniteError(int(np.max(bad)))
+    return _gains(Quu, gains, Vh)
+
+
+def _gains(Quu: np.ndarray, gains: np.ndarray, Vh: np.ndarray) -> Gains:
+    dX = Vh.shape[-1] - 1
+    return Gains(gains[..., :dX], gains[..., dX], 0.5 * (Quu + np.swapaxes(Quu, -1, -2)),
+                 Vh[..., :dX, :dX], Vh[..., :dX, dX])
+
+
+def _sweep(Ch: np.ndarray, Fh: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The homogeneous recursion without any test: ``Q_uu``, ``−[K k]``, ``Ṽ`` per step."""
+    T, a = Fh.shape[0], Fh.shape[1]  # a = dX + 1
+    n1 = Ch.shape[-1]
+    lead = Ch.shape[:-3]
+    gains = np.zeros(lead + (T, n1 - a, a))
+    Vh = np.zeros(lead + (T, a, a))
+    Quu = np.zeros(lead + (T, n1 - a, n1 - a))
+    V = np.zeros(lead + (a, a))
+    FhT = np.swapaxes(Fh, 1, 2)
+    with np.errstate(all="ignore"):  # after an indefinite step: garbage, found and raised after
+        for t in range(T - 1, -1, -1):
+            Q = Ch[..., t, :, :] + FhT[t] @ V @ Fh[t] if t < T - 1 else Ch[..., t, :, :]
+            Quu[..., t, :, :] = Q[..., a:, a:]
+            try:
+                sol = np.linalg.solve(Q[..., a:, a:], Q[..., a:, :a])
+            except np.linalg.LinAlgError:  # exactly singular: not PD, and the sweep ends here
+                Quu[..., :t, :, :] = np.nan
+                break
+            gains[..., t, :, :] = -sol
+            V = Q[..., :a, :a] - Q[..., :a, a:] @ sol
+            V = 0.5 * (V + np.swapaxes(V, -1, -2))
+            Vh[..., t, :, :] = V
+    return Quu, gains, Vh
+
+
+def first_failures(Quu: np.ndarray) -> np.ndarray:
+    """Per batch member (leading axes of ``Quu [..., T, dU, dU]``): the first step from ``T−1``
+    down whose ``Q_uu`` has no finite Cholesky factor (the test of :func:`gains_from_q`), or −1."""
+    lead, T = Quu.shape[:-3], Quu.shape[-3]
+    try:
+        if np.all(np.isfinite(np.linalg.cholesky(Quu))):
+            return np.full(lead, -1)
+    except np.linalg.LinAlgError:
+        pass
+    flat = Quu.reshape((-1,) + Quu.shape[-3:])
+    out = np.full(len(flat), -1)
+    for b, Qb in enumerate(flat):
+        for t in range(T - 1, -1, -1):
+            try:
+                ok = np.all(np.isfinite(np.linalg.cholesky(Qb[t])))
+            except np.linalg.LinAlgError:
+                ok = False
+            if not ok:
+                out[b] = t
+                break
+    return out.reshape(lead)
+
+
+def fast_backward(C: np.ndarray, c: np.ndarray, F: np.ndarray, f: np.ndarray) -> Gains:
+    """:func:`backward` through :func:`backward_homogeneous` (same arguments and result)."""
+    return backward_homogeneous(homogeneous_cost(C, c, f.shape[1]), homogeneous_dynamics(F, f))
