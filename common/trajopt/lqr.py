@@ -149,13 +149,18 @@ def forward(policy: LinearGaussianPolicy, dyn: LinearDynamics) -> tuple[np.ndarr
     A = Fx + Fu @ K
     b = (Fu @ k[:, :, None])[:, :, 0] + dyn.f
     W = Fu @ policy.pol_covar @ np.swapaxes(Fu, 1, 2) + dyn.dyn_covar
-    AT = np.swapaxes(A, 1, 2)
-    Sxx, mx = np.empty((T, dX, dX)), np.empty((T, dX))
-    Sxx[0], mx[0] = dyn.x0sigma, dyn.x0mu
+    # X̃ = [[Σx, μx], [0, 1]] moves as X̃' = [[A, b], [0, 1]] X̃ [[Aᵀ, 0], [0, 1]] + [[W, 0], [0, 0]]
+    Ah, AhT = np.zeros((T, dX + 1, dX + 1)), np.zeros((T, dX + 1, dX + 1))
+    Ah[:, :dX, :dX], Ah[:, :dX, dX], Ah[:, dX, dX] = A, b, 1.0
+    AhT[:, :dX, :dX], AhT[:, dX, dX] = np.swapaxes(A, 1, 2), 1.0
+    Wh = np.zeros((T, dX + 1, dX + 1))
+    Wh[:, :dX, :dX] = W
+    Xh = np.zeros((T, dX + 1, dX + 1))
+    X = Xh[0]  # a view: filled in place
+    X[:dX, :dX], X[:dX, dX], X[dX, dX] = dyn.x0sigma, dyn.x0mu, 1.0
     for t in range(T - 1):
-        Sxx[t + 1] = A[t] @ Sxx[t] @ AT[t] + W[t]
-        mx[t + 1] = A[t] @ mx[t] + b[t]
-    Sxx = 0.5 * (Sxx + np.swapaxes(Sxx, 1, 2))
+        X = Xh[t + 1] = Ah[t] @ X @ AhT[t] + Wh[t]
+    Sxx, mx = 0.5 * (Xh[:, :dX, :dX] + np.swapaxes(Xh[:, :dX, :dX], 1, 2)), Xh[:, :dX, dX]
     SKt = Sxx @ np.swapaxes(K, 1, 2)
     sigma = np.block([[Sxx, SKt], [np.swapaxes(SKt, 1, 2), K @ SKt + policy.pol_covar]])
     mu = np.concatenate([mx, (K @ mx[:, :, None])[:, :, 0] + k], axis=1)

@@ -120,81 +120,60 @@ def homogeneous_dynamics(F: np.ndarray, f: np.ndarray) -> np.ndarray:
 
 
 def backward_homogeneous(Ch: np.ndarray, Fh: np.ndarray) -> Gains:
-    """The sweep of :func:`backward` on :func:`homogeneous_cost` ``Ch [..., T, n+1, n+1]`` and
-    :func:`homogeneous_dynamics` ``Fh [T, dX+1, n+1]``: the same result to round-off with far
-    fewer numpy calls per step, for a batch of costs at once (leading axes of ``Ch``; the
-    gains then carry them too).
+    """The sweep of :func:`backward` on :func:`homogeneous_cost` ``Ch [T, n+1, n+1]`` and
+    :func:`homogeneous_dynamics` ``Fh [T, dX+1, n+1]``: the same result to round-off with a
+    third of the numpy calls per step (the sweep is call-bound at these sizes).
 
-    In homogeneous coordinates ``Q̃ = C̃ + F̃ᵀṼF̃`` carries ``Q`` and ``q`` at once and one solve
-    gives ``[K k] = −Q_uu⁻¹Q̃_u,x̃``. ``Q_uu``'s positive definiteness is tested once, on every
-    step together, after the sweep: a step after (in sweep order) an indefinite one is garbage
-    that is never returned, because the first failing step in sweep order is found and raised.
-    A batch fails as a whole (use :func:`first_failures` to tell its members apart).
+    In homogeneous coordinates ``Q̃ = C̃ + F̃ᵀṼF̃`` carries ``Q`` and ``q`` at once, one solve
+    gives ``[K k] = −Q_uu⁻¹Q̃_u,x̃`` and ``Ṽ = Q̃_x̃x̃ + Q̃_x̃u [K k]`` carries ``V`` and ``v``. The
+    stored ``Q̃`` give every step's ``Ṽ`` and ``Q_uu`` afterwards at once, and ``Q_uu``'s positive
+    definiteness is tested then, on every step together: a step after (in sweep order) an
+    indefinite one is garbage that is never returned, because the first failing step in sweep
+    order is found and raised (the test of :func:`gains_from_q`).
 
     Raises:
         NotPositiveDefiniteError: at the first step (from ``T−1`` down) whose ``Q_uu`` is not
             positive definite.
     """
-    Quu, gains, Vh = _sweep(Ch, Fh)
-    bad = first_failures(Quu)
-    if np.any(bad >= 0):
-        raise NotPositiveDefiniteError(int(np.max(bad)))
-    return _gains(Quu, gains, Vh)
-
-
-def _gains(Quu: np.ndarray, gains: np.ndarray, Vh: np.ndarray) -> Gains:
-    dX = Vh.shape[-1] - 1
-    return Gains(gains[..., :dX], gains[..., dX], 0.5 * (Quu + np.swapaxes(Quu, -1, -2)),
-                 Vh[..., :dX, :dX], Vh[..., :dX, dX])
-
-
-def _sweep(Ch: np.ndarray, Fh: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The homogeneous recursion without any test: ``Q_uu``, ``−[K k]``, ``Ṽ`` per step."""
     T, a = Fh.shape[0], Fh.shape[1]  # a = dX + 1
-    n1 = Ch.shape[-1]
-    lead = Ch.shape[:-3]
-    gains = np.zeros(lead + (T, n1 - a, a))
-    Vh = np.zeros(lead + (T, a, a))
-    Quu = np.zeros(lead + (T, n1 - a, n1 - a))
-    V = np.zeros(lead + (a, a))
+    dX = a - 1
+    Qs = np.empty_like(Ch)
+    sols = np.empty((T, Ch.shape[1] - a, a))
     FhT = np.swapaxes(Fh, 1, 2)
-    with np.errstate(all="ignore"):  # after an indefinite step: garbage, found and raised after
+    V = np.zeros((a, a))
+    with np.errstate(all="ignore"):  # after an indefinite step: garbage, found and raised below
         for t in range(T - 1, -1, -1):
-            Q = Ch[..., t, :, :] + FhT[t] @ V @ Fh[t] if t < T - 1 else Ch[..., t, :, :]
-            Quu[..., t, :, :] = Q[..., a:, a:]
+            Q = Qs[t] = Ch[t] + FhT[t] @ V @ Fh[t] if t < T - 1 else Ch[t]
             try:
-                sol = np.linalg.solve(Q[..., a:, a:], Q[..., a:, :a])
+                sol = sols[t] = np.linalg.solve(Q[a:, a:], Q[a:, :a])
             except np.linalg.LinAlgError:  # exactly singular: not PD, and the sweep ends here
-                Quu[..., :t, :, :] = np.nan
+                Qs[:t] = np.nan
                 break
-            gains[..., t, :, :] = -sol
-            V = Q[..., :a, :a] - Q[..., :a, a:] @ sol
-            V = 0.5 * (V + np.swapaxes(V, -1, -2))
-            Vh[..., t, :, :] = V
-    return Quu, gains, Vh
+            V = Q[:a, :a] - Q[:a, a:] @ sol
+    Qs[T - 1] = Ch[T - 1]
+    Quu = 0.5 * (Qs[:, a:, a:] + np.swapaxes(Qs[:, a:, a:], 1, 2))
+    bad = _first_failure(Quu)
+    if bad >= 0:
+        raise NotPositiveDefiniteError(bad)
+    Vh = Qs[:, :a, :a] - Qs[:, :a, a:] @ sols
+    Vh = 0.5 * (Vh + np.swapaxes(Vh, 1, 2))
+    return Gains(-sols[:, :, :dX], -sols[:, :, dX], Quu, Vh[:, :dX, :dX], Vh[:, :dX, dX])
 
 
-def first_failures(Quu: np.ndarray) -> np.ndarray:
-    """Per batch member (leading axes of ``Quu [..., T, dU, dU]``): the first step from ``T−1``
-    down whose ``Q_uu`` has no finite Cholesky factor (the test of :func:`gains_from_q`), or −1."""
-    lead, T = Quu.shape[:-3], Quu.shape[-3]
+def _first_failure(Quu: np.ndarray) -> int:
+    """The first step from ``T−1`` down whose ``Q_uu`` has no finite Cholesky factor, or −1."""
     try:
         if np.all(np.isfinite(np.linalg.cholesky(Quu))):
-            return np.full(lead, -1)
+            return -1
     except np.linalg.LinAlgError:
         pass
-    flat = Quu.reshape((-1,) + Quu.shape[-3:])
-    out = np.full(len(flat), -1)
-    for b, Qb in enumerate(flat):
-        for t in range(T - 1, -1, -1):
-            try:
-                ok = np.all(np.isfinite(np.linalg.cholesky(Qb[t])))
-            except np.linalg.LinAlgError:
-                ok = False
-            if not ok:
-                out[b] = t
-                break
-    return out.reshape(lead)
+    for t in range(Quu.shape[0] - 1, -1, -1):
+        try:
+            if not np.all(np.isfinite(np.linalg.cholesky(Quu[t]))):
+                return t
+        except np.linalg.LinAlgError:
+            return t
+    return -1
 
 
 def fast_backward(C: np.ndarray, c: np.ndarray, F: np.ndarray, f: np.ndarray) -> Gains:
