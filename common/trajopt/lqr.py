@@ -232,9 +232,11 @@ def kl_constrained_update(
     target_kl: float,
     search: EtaSearch = EtaSearch(),
 ) -> LQRResult:
-    """Search ``η`` (from the last one: ×10 steps until the target is bracketed, then the
-    secant of ``log KL`` against ``log η``, kept inside the bracket) until
-    ``KL(p_new ‖ p_prev)`` lies within ``tol`` of ``target_kl``.
+    """Search ``η`` (from the last one) until ``KL(p_new ‖ p_prev)`` lies within ``tol`` of
+    ``target_kl``: KL falls about as ``η^−1.15`` near the target on the arm fits, so until the
+    target is bracketed each step goes where that power law (or the slope measured on this side)
+    meets it, at most ×100 away; then the secant of ``log KL`` against ``log η``, kept inside the
+    bracket.
 
     Returns the accepted update, or when the tries run out the closest one whose KL is below the
     target (else the last). With the bound slack even at ``min_eta``, that update is returned.
@@ -249,6 +251,7 @@ def kl_constrained_update(
     lo_seen = hi_seen = False  # whether lo / hi are usable ηs (a cap from a failure is not)
     eta = float(np.clip(eta, lo, hi))
     best, result = None, None
+    over = under = None  # the last (η, KL) measured with KL above / below the target
     for tries in range(1, search.max_tries + 1):
         try:
             policy, eta_used = update.backward(eta, search.del0, search.max_eta)
@@ -271,13 +274,39 @@ def kl_constrained_update(
             if eta_used <= lo:  # the bound is slack at the smallest usable η
                 return result
             hi, hi_seen, hi_kl = eta_used, True, kl
-            eta = _next_eta(lo, hi, lo_kl, hi_kl, target_kl) if lo_seen else max(0.1 * hi, lo)
+            eta = (_next_eta(lo, hi, lo_kl, hi_kl, target_kl) if lo_seen
+                   else max(_step_out(eta_used, kl, under, target_kl), lo))
+            under = (eta_used, kl)
         else:
             if eta_used >= hi:
                 break
             lo, lo_seen, lo_kl = eta_used, True, kl
-            eta = _next_eta(lo, hi, lo_kl, hi_kl, target_kl) if hi_seen else min(10.0 * lo, hi)
+            eta = (_next_eta(lo, hi, lo_kl, hi_kl, target_kl) if hi_seen
+                   else min(_step_out(eta_used, kl, over, target_kl), hi))
+            over = (eta_used, kl)
     return best if best is not None else result
+
+
+def _step_out(eta: float, kl: float, before: tuple[float, float] | None,
+              target_kl: float) -> float:
+    """The next ``η`` from ``(η, KL)`` while the target is not bracketed: where ``KL ∝ η^s``
+    meets the target, ``s`` the slope from ``before`` (the last point on the same side) if that
+    is a falling one, else −1.15 and, after a flat one, at least twice as far (in ``log η``) as
+    the step from ``before`` (a KL that flattens out cannot stall the search); at most ×100."""
+    if not np.isfinite(kl):  # as the plain search: up by ×10
+        return 10.0 * eta
+    if kl <= 0:  # no KL at all: η is far too large
+        return 0.01 * eta
+    slope, least = -1.15, 0.0
+    if before is not None and before[0] != eta:
+        measured = np.log(kl / before[1]) / np.log(eta / before[0]) if before[1] > 0 else 0.0
+        if -5.0 <= measured <= -0.2:
+            slope = measured
+        else:  # flat (or rising): the power law says little, so widen the step
+            least = 2.0 * abs(np.log(eta / before[0]))
+    step = (np.log(target_kl) - np.log(kl)) / slope
+    step = np.sign(step) * min(max(abs(step), least), np.log(100.0))
+    return float(eta * np.exp(step))
 
 
 def _next_eta(lo: float, hi: float, lo_kl: float | None, hi_kl: float | None,

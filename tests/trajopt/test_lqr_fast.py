@@ -7,7 +7,13 @@ import numpy as np
 import pytest
 
 from common.trajopt import lqr_reference as ref
-from common.trajopt.lqr import augmented_cost, forward, kl_constrained_update, kl_divergence
+from common.trajopt.lqr import (
+    EtaSearch,
+    augmented_cost,
+    forward,
+    kl_constrained_update,
+    kl_divergence,
+)
 from common.trajopt.riccati import NotPositiveDefiniteError, backward, fast_backward
 
 from .linear import random_problem, unit_policy
@@ -89,3 +95,30 @@ def test_secant_search_meets_the_contract_in_fewer_tries():
             plain_kl = ref.kl_divergence(*ref.forward(pol, dyn), pol, prev)
             assert plain_kl == pytest.approx(new.kl, rel=1e-8)
     assert tries_new < 0.85 * tries_old
+
+
+def test_search_does_not_stall_where_the_kl_flattens_out():
+    # KL(η) levels off toward small η at the plain LQR solution's KL; a target just above that
+    # level is slack everywhere: the search must still walk down to min_eta in few tries.
+    T, dX, dU = 12, 4, 2
+    p = random_problem(T, dX, dU, seed=2)
+    prev, dyn = unit_policy(T, dX, dU, seed=2), p.dynamics()
+    floor = ref.kl_constrained_update(p.cost(), dyn, prev, 1.0, 1e12)
+    assert floor.eta == EtaSearch().min_eta
+    target = 1.5 * floor.kl
+    old = ref.kl_constrained_update(p.cost(), dyn, prev, 1.0, target)
+    new = kl_constrained_update(p.cost(), dyn, prev, 1.0, target)
+    assert new.eta == old.eta == EtaSearch().min_eta
+    assert new.kl < target and new.tries <= old.tries + 3
+
+
+def test_fast_riccati_singular_last_step():
+    T, dX, dU = 12, 4, 2
+    p = random_problem(T, dX, dU, seed=4)
+    cost = p.cost()
+    C = cost.Cm.copy()
+    C[T - 1, dX:, dX:] = 0.0  # Q_uu = 0 at the last step: the solve itself fails
+    dyn = p.dynamics()
+    with pytest.raises(NotPositiveDefiniteError) as fast:
+        fast_backward(C, cost.cv, dyn.F, dyn.f)
+    assert fast.value.t == T - 1
