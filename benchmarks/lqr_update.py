@@ -6,8 +6,8 @@ KL, ×10 / geometric-bisection η search) against the fast one (common/trajopt/l
 
 It runs ``--iterations`` iterations of iLQG on the 4 test conditions and keeps every update's
 inputs (cost model, dynamics fit, previous policy, η, target KL), then times both paths on all
-of them, interleaved, ``--repeats`` times, and prints the median seconds per update, the ratio,
-and the mean number of tries (backward passes) per update of each. Target: ratio ≥ 3.
+of them, interleaved, ``--repeats`` times, and prints the median and best seconds per update,
+the ratios, and the mean number of tries (backward passes) per update of each. Target: ratio ≥ 3.
 """
 
 from __future__ import annotations
@@ -63,12 +63,15 @@ def main() -> None:
                 misses[name] = sum(abs(r.kl - r.target_kl) >= u[5].tol * r.target_kl
                                    for r, u in zip(results, updates, strict=True))
     med = {name: statistics.median(s) for name, s in seconds.items()}
+    best = {name: min(s) for name, s in seconds.items()}
     print(f"arm4 button, {len(updates)} updates from {args.iterations} iterations x 4 conditions; "
-          f"median of {args.repeats} interleaved passes")
+          f"{args.repeats} interleaved passes")
     for name in paths:
-        print(f"{name:5s}: {med[name] * 1e3:6.2f} ms per update, {np.mean(tries[name]):.2f} tries "
-              f"per update (max {max(tries[name])}), {misses[name]} outside the tolerance")
-    print(f"ratio plain / fast: {med['plain'] / med['fast']:.2f}  [target >= 3]")
+        print(f"{name:5s}: median {med[name] * 1e3:6.2f} ms, best {best[name] * 1e3:6.2f} ms per "
+              f"update; {np.mean(tries[name]):.2f} tries per update (max {max(tries[name])}), "
+              f"{misses[name]} outside the tolerance")
+    print(f"ratio plain / fast: median {med['plain'] / med['fast']:.2f}, best "
+          f"{best['plain'] / best['fast']:.2f}  [target >= 3]")
 
 
 if __name__ == "__main__":
