@@ -95,9 +95,10 @@ class _Update:
         self.Mh = homogeneous_cost(*augmentation(prev), dX)
         self.Fh = homogeneous_dynamics(dyn.F, dyn.f)
 
-    def backward(self, eta: float, del0: float, max_eta: float) -> tuple[LinearGaussianPolicy,
-                                                                           float]:
-        """:func:`backward` on the shared parts."""
+    def backward(
+        self, eta: float, del0: float, max_eta: float
+    ) -> tuple[LinearGaussianPolicy, float]:
+        """:func:`backward` on the shared parts (the pass with ``C̃/η + M̃``)."""
         eta0, delta = eta, del0
         while True:
             try:

@@ -141,18 +141,20 @@ def backward_homogeneous(Ch: np.ndarray, Fh: np.ndarray) -> Gains:
     sols = np.empty((T, Ch.shape[1] - a, a))
     FhT = np.swapaxes(Fh, 1, 2)
     V = np.zeros((a, a))
+    singular = -1
     with np.errstate(all="ignore"):  # after an indefinite step: garbage, found and raised below
         for t in range(T - 1, -1, -1):
             Q = Qs[t] = Ch[t] + FhT[t] @ V @ Fh[t] if t < T - 1 else Ch[t]
             try:
                 sol = sols[t] = np.linalg.solve(Q[a:, a:], Q[a:, :a])
             except np.linalg.LinAlgError:  # exactly singular: not PD, and the sweep ends here
-                Qs[:t] = np.nan
+                Qs[:t], singular = np.nan, t
                 break
             V = Q[:a, :a] - Q[:a, a:] @ sol
-    Qs[T - 1] = Ch[T - 1]
     Quu = 0.5 * (Qs[:, a:, a:] + np.swapaxes(Qs[:, a:, a:], 1, 2))
     bad = _first_failure(Quu)
+    if bad < 0 and singular >= 0:  # the Cholesky test passed where LU found no pivot
+        bad = singular
     if bad >= 0:
         raise NotPositiveDefiniteError(bad)
     Vh = Qs[:, :a, :a] - Qs[:, :a, a:] @ sols
