@@ -179,7 +179,7 @@ def kl_divergence(
     dmean = (dK @ mx[:, :, None])[:, :, 0] + dk
     quad = np.sum(dmean * (P @ dmean[:, :, None])[:, :, 0], axis=1)
     spread = np.sum((P @ dK @ Sxx) * dK, axis=(1, 2))
-    trace = np.sum(P * new.pol_covar, axis=(1, 2))  # both symmetric
+    trace = np.einsum("tuv,tvu->t", P, new.pol_covar)
     logdet_old = 2 * np.sum(np.log(np.diagonal(old.chol_pol_covar, axis1=1, axis2=2)), axis=1)
     logdet_new = 2 * np.sum(np.log(np.diagonal(new.chol_pol_covar, axis1=1, axis2=2)), axis=1)
     kl = 0.5 * (trace + quad + spread - dU + logdet_old - logdet_new)
