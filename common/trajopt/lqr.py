@@ -19,8 +19,12 @@ from common.costs import CostExpansion
 from common.trajectory import Trajectory
 from common.trajopt.dynamics import LinearDynamics
 from common.trajopt.policy import LinearGaussianPolicy
-from common.trajopt.riccati import NotPositiveDefiniteError
-from common.trajopt.riccati import backward as riccati_backward
+from common.trajopt.riccati import (
+    NotPositiveDefiniteError,
+    backward_homogeneous,
+    homogeneous_cost,
+    homogeneous_dynamics,
+)
 
 
 class TrajOptError(RuntimeError):
@@ -62,16 +66,49 @@ class QuadraticCost:
                              np.mean([p.cc for p in parts], axis=0))
 
 
-def augmented_cost(
-    cost: QuadraticCost, prev: LinearGaussianPolicy, eta: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """``C/η − log p̄(u|x)`` up to a constant: adds ``[[K̄ᵀP̄K̄, −K̄ᵀP̄], [−P̄K̄, P̄]]`` and
-    ``[K̄ᵀP̄k̄; −P̄k̄]`` with ``P̄`` the previous policy's precision."""
+def augmentation(prev: LinearGaussianPolicy) -> tuple[np.ndarray, np.ndarray]:
+    """``M, v`` of ``−log p̄(u|x)`` up to a constant: ``[[K̄ᵀP̄K̄, −K̄ᵀP̄], [−P̄K̄, P̄]]`` and
+    ``[K̄ᵀP̄k̄; −P̄k̄]`` with ``P̄`` the previous policy's precision (independent of ``η``)."""
     K, P, k = prev.K, prev.inv_pol_covar, prev.k
     KtP = np.swapaxes(K, 1, 2) @ P
     M = np.block([[KtP @ K, -KtP], [-np.swapaxes(KtP, 1, 2), P]])
     v = np.concatenate([np.einsum("txu,tu->tx", KtP, k), -np.einsum("tuv,tv->tu", P, k)], axis=1)
+    return M, v
+
+
+def augmented_cost(
+    cost: QuadraticCost, prev: LinearGaussianPolicy, eta: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``C/η − log p̄(u|x)`` up to a constant: ``C/η + M`` and ``c/η + v`` (:func:`augmentation`)."""
+    M, v = augmentation(prev)
     return cost.Cm / eta + M, cost.cv / eta + v
+
+
+class _Update:
+    """What every backward pass of one update shares, built once: the cost and the
+    augmentation in homogeneous form (``C̃(η) = C̃/η + M̃``) and the homogeneous dynamics."""
+
+    def __init__(self, cost: QuadraticCost, dyn: LinearDynamics, prev: LinearGaussianPolicy):
+        dX = dyn.dX
+        self.cost, self.dyn, self.prev = cost, dyn, prev
+        self.Ch = homogeneous_cost(cost.Cm, cost.cv, dX)
+        self.Mh = homogeneous_cost(*augmentation(prev), dX)
+        self.Fh = homogeneous_dynamics(dyn.F, dyn.f)
+
+    def backward(
+        self, eta: float, del0: float, max_eta: float
+    ) -> tuple[LinearGaussianPolicy, float]:
+        """:func:`backward` on the shared parts (the pass with ``C̃/η + M̃``)."""
+        eta0, delta = eta, del0
+        while True:
+            try:
+                g = backward_homogeneous(self.Ch / eta + self.Mh, self.Fh)
+                return LinearGaussianPolicy.from_precision(g.K, g.k, g.inv_pol_covar), eta
+            except NotPositiveDefiniteError:
+                eta = eta0 + delta
+                delta *= 2
+                if eta >= max_eta:
+                    _raise_hopeless(self.cost, self.dyn, max_eta)
 
 
 def backward(
@@ -87,17 +124,7 @@ def backward(
     If ``Q_uu`` is not positive definite, ``η`` grows (``η0 + δ``, ``δ`` doubling from ``del0``)
     and the pass restarts; at ``η ≥ max_eta`` it raises :class:`TrajOptError`.
     """
-    eta0, delta = eta, del0
-    while True:
-        C, c = augmented_cost(cost, prev, eta)
-        try:
-            g = riccati_backward(C, c, dyn.F, dyn.f)
-            return LinearGaussianPolicy.from_precision(g.K, g.k, g.inv_pol_covar), eta
-        except NotPositiveDefiniteError:
-            eta = eta0 + delta
-            delta *= 2
-            if eta >= max_eta:
-                _raise_hopeless(cost, dyn, max_eta)
+    return _Update(cost, dyn, prev).backward(eta, del0, max_eta)
 
 
 def _raise_hopeless(cost: QuadraticCost, dyn: LinearDynamics, max_eta: float) -> None:
@@ -111,21 +138,33 @@ def _raise_hopeless(cost: QuadraticCost, dyn: LinearDynamics, max_eta: float) ->
 
 def forward(policy: LinearGaussianPolicy, dyn: LinearDynamics) -> tuple[np.ndarray, np.ndarray]:
     """State-action marginals ``mu [T, dX+dU]``, ``sigma [T, dX+dU, dX+dU]`` of the policy under
-    the fitted dynamics, from the fitted initial-state Gaussian."""
-    T, dX, dU = policy.T, policy.dX, policy.dU
-    mu, sigma = np.zeros((T, dX + dU)), np.zeros((T, dX + dU, dX + dU))
-    mx, Sxx = dyn.x0mu, dyn.x0sigma
-    for t in range(T):
-        K = policy.K[t]
-        SKt = Sxx @ K.T
-        sigma[t, :dX, :dX], sigma[t, :dX, dX:] = Sxx, SKt
-        sigma[t, dX:, :dX], sigma[t, dX:, dX:] = SKt.T, K @ SKt + policy.pol_covar[t]
-        mu[t, :dX], mu[t, dX:] = mx, K @ mx + policy.k[t]
-        if t < T - 1:
-            Fm = dyn.F[t]
-            mx = Fm @ mu[t] + dyn.f[t]
-            Sxx = Fm @ sigma[t] @ Fm.T + dyn.dyn_covar[t]
-            Sxx = 0.5 * (Sxx + Sxx.T)
+    the fitted dynamics, from the fitted initial-state Gaussian.
+
+    Only the state's moments are propagated step by step, through the closed loop
+    ``x' = (F_x + F_u K) x + F_u k + f`` with noise ``F_u Σ F_uᵀ + Σ^dyn`` (all built at once);
+    the actions' moments follow from them for every step together.
+    """
+    T, dX = policy.T, policy.dX
+    K, k = policy.K, policy.k
+    Fx, Fu = dyn.F[:, :, :dX], dyn.F[:, :, dX:]
+    A = Fx + Fu @ K
+    b = (Fu @ k[:, :, None])[:, :, 0] + dyn.f
+    W = Fu @ policy.pol_covar @ np.swapaxes(Fu, 1, 2) + dyn.dyn_covar
+    # X̃ = [[Σx, μx], [0, 1]] moves as X̃' = [[A, b], [0, 1]] X̃ [[Aᵀ, 0], [0, 1]] + [[W, 0], [0, 0]]
+    Ah, AhT = np.zeros((T, dX + 1, dX + 1)), np.zeros((T, dX + 1, dX + 1))
+    Ah[:, :dX, :dX], Ah[:, :dX, dX], Ah[:, dX, dX] = A, b, 1.0
+    AhT[:, :dX, :dX], AhT[:, dX, dX] = np.swapaxes(A, 1, 2), 1.0
+    Wh = np.zeros((T, dX + 1, dX + 1))
+    Wh[:, :dX, :dX] = W
+    Xh = np.zeros((T, dX + 1, dX + 1))
+    X = Xh[0]  # a view: filled in place
+    X[:dX, :dX], X[:dX, dX], X[dX, dX] = dyn.x0sigma, dyn.x0mu, 1.0
+    for t in range(T - 1):
+        X = Xh[t + 1] = Ah[t] @ X @ AhT[t] + Wh[t]
+    Sxx, mx = 0.5 * (Xh[:, :dX, :dX] + np.swapaxes(Xh[:, :dX, :dX], 1, 2)), Xh[:, :dX, dX]
+    SKt = Sxx @ np.swapaxes(K, 1, 2)
+    sigma = np.block([[Sxx, SKt], [np.swapaxes(SKt, 1, 2), K @ SKt + policy.pol_covar]])
+    mu = np.concatenate([mx, (K @ mx[:, :, None])[:, :, 0] + k], axis=1)
     return mu, sigma
 
 
@@ -137,9 +176,9 @@ def kl_divergence(
     mx, Sxx = mu[:, :dX], sigma[:, :dX, :dX]
     P = old.inv_pol_covar
     dK, dk = new.K - old.K, new.k - old.k
-    dmean = np.einsum("tux,tx->tu", dK, mx) + dk
-    quad = np.einsum("tu,tuv,tv->t", dmean, P, dmean)
-    spread = np.einsum("tuv,tvx,txy,tuy->t", P, dK, Sxx, dK)
+    dmean = (dK @ mx[:, :, None])[:, :, 0] + dk
+    quad = np.sum(dmean * (P @ dmean[:, :, None])[:, :, 0], axis=1)
+    spread = np.sum((P @ dK @ Sxx) * dK, axis=(1, 2))
     trace = np.einsum("tuv,tvu->t", P, new.pol_covar)
     logdet_old = 2 * np.sum(np.log(np.diagonal(old.chol_pol_covar, axis1=1, axis2=2)), axis=1)
     logdet_new = 2 * np.sum(np.log(np.diagonal(new.chol_pol_covar, axis1=1, axis2=2)), axis=1)
@@ -194,8 +233,11 @@ def kl_constrained_update(
     target_kl: float,
     search: EtaSearch = EtaSearch(),
 ) -> LQRResult:
-    """Search ``η`` (from the last one: ×10 steps until the target is bracketed, then geometric
-    bisection) until ``KL(p_new ‖ p_prev)`` lies within ``tol`` of ``target_kl``.
+    """Search ``η`` (from the last one) until ``KL(p_new ‖ p_prev)`` lies within ``tol`` of
+    ``target_kl``: KL falls about as ``η^−1.15`` near the target on the arm fits, so until the
+    target is bracketed each step goes where that power law (or the slope measured on this side)
+    meets it, at most ×100 away; then the secant of ``log KL`` against ``log η``, kept inside the
+    bracket.
 
     Returns the accepted update, or when the tries run out the closest one whose KL is below the
     target (else the last). With the bound slack even at ``min_eta``, that update is returned.
@@ -204,18 +246,21 @@ def kl_constrained_update(
     works at all, the update is a zero step: the previous policy, KL 0, ``kept`` set (NaNs in
     the dynamics or the cost still raise :class:`TrajOptError`).
     """
+    update = _Update(cost, dyn, prev)
     lo, hi = search.min_eta, search.max_eta
-    lo_seen = hi_seen = False  # whether lo / hi are measured ηs or just the bracket's ends
+    lo_kl = hi_kl = None  # the KL measured at lo / hi (None: lo / hi is no measured η)
+    lo_seen = hi_seen = False  # whether lo / hi are usable ηs (a cap from a failure is not)
     eta = float(np.clip(eta, lo, hi))
     best, result = None, None
+    over = under = None  # the last (η, KL) measured with KL above / below the target
     for tries in range(1, search.max_tries + 1):
         try:
-            policy, eta_used = backward(cost, dyn, prev, eta, search.del0, search.max_eta)
+            policy, eta_used = update.backward(eta, search.del0, search.max_eta)
         except IllConditionedError:
             if not lo_seen:  # no η at all has worked (the pass itself raised η up to the cap)
                 return LQRResult(prev, eta, 0.0, target_kl, tries, kept=True)
-            hi, hi_seen = eta, True
-            eta = np.sqrt(lo * hi)
+            hi, hi_seen, hi_kl = eta, True, None
+            eta = _next_eta(lo, hi, lo_kl, hi_kl, target_kl)
             continue
         mu, sigma = forward(policy, dyn)
         kl = kl_divergence(mu, sigma, policy, prev)
@@ -223,20 +268,62 @@ def kl_constrained_update(
         if abs(kl - target_kl) < search.tol * target_kl:
             return result
         if eta_used > eta:  # smaller ηs have no positive-definite solution
-            lo, lo_seen = eta_used, True
+            lo, lo_seen, lo_kl = eta_used, True, kl
         if kl < target_kl:
             if best is None or kl > best.kl:
                 best = result
             if eta_used <= lo:  # the bound is slack at the smallest usable η
                 return result
-            hi, hi_seen = eta_used, True
-            eta = np.sqrt(lo * hi) if lo_seen else max(0.1 * hi, lo)
+            hi, hi_seen, hi_kl = eta_used, True, kl
+            eta = (_next_eta(lo, hi, lo_kl, hi_kl, target_kl) if lo_seen
+                   else max(_step_out(eta_used, kl, under, target_kl), lo))
+            under = (eta_used, kl)
         else:
             if eta_used >= hi:
                 break
-            lo, lo_seen = eta_used, True
-            eta = np.sqrt(lo * hi) if hi_seen else min(10.0 * lo, hi)
+            lo, lo_seen, lo_kl = eta_used, True, kl
+            eta = (_next_eta(lo, hi, lo_kl, hi_kl, target_kl) if hi_seen
+                   else min(_step_out(eta_used, kl, over, target_kl), hi))
+            over = (eta_used, kl)
     return best if best is not None else result
+
+
+def _step_out(eta: float, kl: float, before: tuple[float, float] | None,
+              target_kl: float) -> float:
+    """The next ``η`` from ``(η, KL)`` while the target is not bracketed: where ``KL ∝ η^s``
+    meets the target, ``s`` the slope from ``before`` (the last point on the same side) if that
+    is a falling one, else −1.15 and, after a flat one, at least twice as far (in ``log η``) as
+    the step from ``before`` (a KL that flattens out cannot stall the search); at most ×100."""
+    if not np.isfinite(kl):  # as the plain search: up by ×10
+        return 10.0 * eta
+    if kl <= 0:  # no KL at all: η is far too large
+        return 0.01 * eta
+    slope, least = -1.15, 0.0
+    if before is not None and before[0] != eta:
+        measured = np.log(kl / before[1]) / np.log(eta / before[0]) if before[1] > 0 else 0.0
+        if -5.0 <= measured <= -0.2:
+            slope = measured
+        else:  # flat (or rising): the power law says little, so widen the step
+            least = 2.0 * abs(np.log(eta / before[0]))
+    step = (np.log(target_kl) - np.log(kl)) / slope
+    step = np.sign(step) * min(max(abs(step), least), np.log(100.0))
+    return float(eta * np.exp(step))
+
+
+def _next_eta(lo: float, hi: float, lo_kl: float | None, hi_kl: float | None,
+              target_kl: float) -> float:
+    """The next ``η`` inside the bracket ``(lo, hi)``: where the line through
+    ``(log lo, log KL(lo))`` and ``(log hi, log KL(hi))`` meets ``log target`` (the KL falls
+    about as a power of ``η``), kept at least a tenth of the bracket's width (in ``log η``)
+    from either end so that the bracket keeps shrinking; the geometric mean when a KL is
+    unknown or not positive."""
+    a, b = np.log(lo), np.log(hi)
+    if lo_kl is None or hi_kl is None or not (lo_kl > hi_kl > 0):
+        return float(np.exp(0.5 * (a + b)))
+    ka, kb = np.log(lo_kl), np.log(hi_kl)
+    x = a + (ka - np.log(target_kl)) * (b - a) / (ka - kb)
+    margin = 0.1 * (b - a)
+    return float(np.exp(np.clip(x, a + margin, b - margin)))
 
 
 def adapt_step_mult(
