@@ -1,5 +1,5 @@
 """Time the KL-constrained LQR update on real arm4 button fits (T = 100, dX = 10, dU = 4): the
-plain path (common/trajopt/lqr_reference.py: step-by-step Riccati sweep, forward pass and einsum
+plain path (tests/trajopt/lqr_reference.py: step-by-step Riccati sweep, forward pass and einsum
 KL, ×10 / geometric-bisection η search) against the fast one (common/trajopt/lqr.py).
 
     OMP_NUM_THREADS=1 python benchmarks/lqr_update.py [--iterations 8] [--repeats 5]
@@ -14,15 +14,19 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from common.envs import make_env
-from common.trajopt import ILQG
-from common.trajopt import lqr_reference as ref
-from common.trajopt.defaults import config_for
-from common.trajopt.lqr import kl_constrained_update
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the tests' reference path
+
+from common.envs import make_env  # noqa: E402
+from common.trajopt import ILQG  # noqa: E402
+from common.trajopt.defaults import config_for  # noqa: E402
+from common.trajopt.lqr import kl_constrained_update  # noqa: E402
+from tests.trajopt import lqr_reference as ref  # noqa: E402
 
 
 def collect(iterations: int) -> list[tuple]:

@@ -1,4 +1,4 @@
-"""The fast LQR update against the plain one (common/trajopt/lqr_reference.py): the homogeneous
+"""The fast LQR update against the plain one (tests/trajopt/lqr_reference.py): the homogeneous
 Riccati sweep equals the step-by-step sweep to round-off and fails at the same step, the
 closed-loop forward pass and the matmul KL equal the plain ones, and the secant η search meets
 the plain search's contract in fewer tries."""
@@ -6,7 +6,6 @@ the plain search's contract in fewer tries."""
 import numpy as np
 import pytest
 
-from common.trajopt import lqr_reference as ref
 from common.trajopt.lqr import (
     EtaSearch,
     augmented_cost,
@@ -16,6 +15,7 @@ from common.trajopt.lqr import (
 )
 from common.trajopt.riccati import NotPositiveDefiniteError, backward, fast_backward
 
+from . import lqr_reference as ref
 from .linear import random_problem, unit_policy
 
 

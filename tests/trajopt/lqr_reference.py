@@ -2,8 +2,8 @@
 η search by ×10 steps and geometric bisection, each try the step-by-step Riccati sweep
 (:func:`common.trajopt.riccati.backward`), the step-by-step forward pass and the einsum KL.
 
-Readable and slow; :mod:`common.trajopt.lqr` is tested against it (tests/trajopt/test_lqr_fast.py)
-and ``benchmarks/lqr_update.py`` times the two. Nothing in the optimiser uses it.
+A test oracle, readable and slow: :mod:`common.trajopt.lqr` is tested against it
+(tests/trajopt/test_lqr_fast.py) and ``benchmarks/lqr_update.py`` times the two.
 """
 
 from __future__ import annotations
