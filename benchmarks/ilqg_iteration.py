@@ -14,6 +14,7 @@ timed and their medians printed. ``--max-points 0`` fits the mixture on every bu
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import resource
 import statistics
@@ -73,6 +74,8 @@ def main() -> None:
                    help=f"also time this commit, in a worktree, in the same run (default "
                         f"{REFERENCE}, the code before issue 38)")
     p.add_argument("--no-baseline", action="store_true", help="time this tree only")
+    p.add_argument("--rounds", type=int, default=1,
+                   help="alternate the two trees this many times; the best round of each counts")
     p.add_argument("--json", action="store_true", help="print this tree's figures as JSON")
     args = p.parse_args()
     if args.json:
@@ -80,15 +83,18 @@ def main() -> None:
         return
     argv = [__file__, "--json", "--fill", str(args.fill), "--runs", str(args.runs)]
     argv += [] if args.max_points is None else ["--max-points", str(args.max_points)]
-    new = run_json(ROOT, argv)
+    with contextlib.ExitStack() as stack:
+        tree = None if args.no_baseline else stack.enter_context(baseline_tree(args.baseline))
+        rounds = [(run_json(ROOT, argv), None if tree is None else run_json(tree, argv))
+                  for _ in range(args.rounds)]
+    new = min((r[0] for r in rounds), key=lambda m: m["seconds"])
     print(f"arm4 button: dX={new['dX']} dU={new['dU']} T={new['T']}, {new['conditions']} "
           f"conditions x {new['episodes']} episodes; GMM buffer {new['buffer']} trajectories, "
           f"K={new['K']}, gmm_max_points={new['max_points']}; medians of {args.runs} "
           f"iterations after {args.fill} (s)")
     show("this tree", new)
-    if not args.no_baseline:
-        with baseline_tree(args.baseline) as tree:
-            old = run_json(tree, argv)
+    if tree is not None:
+        old = min((r[1] for r in rounds), key=lambda m: m["seconds"])
         show(f"at {args.baseline}", old)
         print(f"ratio (old / new): whole iteration {old['seconds'] / new['seconds']:.2f}x, "
               f"fit + lqr {old['update_s'] / new['update_s']:.2f}x, sampling "
