@@ -284,6 +284,42 @@ class Env:
         pts, jac = self._rollout_points.assemble(self.dX)
         return Trajectory(X, U, pts, jac, self.point_names, self._condition, int(seed))
 
+    def rollout_linear(self, condition: int, K: np.ndarray, k: np.ndarray, offsets: np.ndarray,
+                       seed: int = 0) -> Trajectory:
+        """:meth:`rollout` under ``u_t = (K_t x_t + k_t) + offsets_t``, the sampler's fast path.
+
+        ``K [T, dU, dX]``, ``k`` and ``offsets [T, dU]`` (a linear-Gaussian policy's gains,
+        offsets and noise terms ``chol_t·ε_t``). The same floating-point operations in the same
+        order as :meth:`rollout` with the controller ``K[t] @ x + k[t] + offsets[t]``, so the
+        episode is bit-identical to it; the loop has no closure, no copy and no per-step check:
+        the actions' finiteness is checked once at the end (ValueError naming the first bad
+        step), and a non-finite ``K``, ``k`` or ``offsets`` is refused before anything runs."""
+        T, dU, dX = self.T, self.dU, self.dX
+        K, k, offsets = _linear_terms(K, k, offsets, T, dU, dX)
+        X, U = np.empty((T, dX)), np.empty((T, dU))
+        self.reset(condition, seed)
+        m, d, sense, record = self.model, self.data, self._sense_current, self._rollout_points.record
+        ctrl, matmul, step1, step2, step = (self._ctrl, np.matmul, mujoco.mj_step1,
+                                            mujoco.mj_step2, mujoco.mj_step)
+        more = self.config.substeps - 1
+        for t in range(T):
+            x, u = X[t], U[t]
+            sense(x)
+            record(t)
+            matmul(K[t], x, out=u)
+            u += k[t]
+            u += offsets[t]
+            ctrl[:] = u
+            step2(m, d)
+            if more:
+                step(m, d, more)
+            step1(m, d)
+        if not math.isfinite(U.sum()):
+            bad = int(np.argmax(~np.isfinite(U).all(axis=1)))
+            raise ValueError(f"action must be finite, got {U[bad]} at step {bad}")
+        pts, jac = self._rollout_points.assemble(dX)
+        return Trajectory(X, U, pts, jac, self.point_names, self._condition, int(seed))
+
     def cost(self, kind: str, condition: int, *,
              action_weight: float = objectives.ACTION_WEIGHT) -> Cost:
         """The ``"shaped"`` or ``"sparse"`` cost of ``condition`` (proxy tasks: both the same)."""
@@ -299,6 +335,21 @@ class Env:
     def render(self, width: int = 64, height: int = 64, camera: str = "top") -> np.ndarray:
         """``[height, width, 3]`` uint8 image of the current state (offscreen)."""
         return self._camera.render(self.data.qpos, self.data.qvel, width, height, camera)
+
+
+def _linear_terms(K: np.ndarray, k: np.ndarray, offsets: np.ndarray, T: int, dU: int,
+                  dX: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``K, k, offsets`` as float arrays of shapes ``[T, dU, dX]``, ``[T, dU]``, ``[T, dU]``;
+    ValueError if not those shapes or not finite."""
+    out = []
+    for name, v, shape in (("K", K, (T, dU, dX)), ("k", k, (T, dU)), ("offsets", offsets, (T, dU))):
+        v = np.asarray(v, dtype=float)
+        if v.shape != shape:
+            raise ValueError(f"{name} must have shape {shape}, got {v.shape}")
+        if not np.isfinite(v).all():
+            raise ValueError(f"{name} must be finite")
+        out.append(v)
+    return out[0], out[1], out[2]
 
 
 def make_env(robot: str, task: str, *, T: int = 100, dt: float = 0.05, substeps: int = 5,

@@ -83,6 +83,16 @@ class LinearGaussianPolicy:
             u = u + self.chol_pol_covar[t] @ noise
         return u
 
+    def noise_terms(self, noise: np.ndarray) -> np.ndarray:
+        """``chol_t @ noise_t`` for every step, ``[T, dU]`` from standard-normal ``noise
+        [T, dU]``: the open-loop part of :meth:`act`'s noisy action, so that an episode's
+        ``act(t, x, noise[t])`` is ``(K[t] @ x + k[t]) + noise_terms(noise)[t]``, bit for bit
+        (one stacked matrix-vector product per step, as ``act`` does)."""
+        noise = np.asarray(noise, dtype=float)
+        if noise.shape != (self.T, self.dU):
+            raise ValueError(f"noise must have shape {(self.T, self.dU)}, got {noise.shape}")
+        return np.matmul(self.chol_pol_covar, noise[:, :, None])[:, :, 0]
+
 
 def sample_noise(
     rng: np.random.Generator, T: int, dU: int, smooth_sigma: float = 0.0

@@ -42,7 +42,10 @@ class Env(Protocol):
 
     def rollout(self, condition: int, controller: Callable[[int, np.ndarray], np.ndarray],
                 seed: int = 0) -> Trajectory:
-        """One episode of ``condition`` under ``controller(t, x) -> u``."""
+        """One episode of ``condition`` under ``controller(t, x) -> u``. An env may also offer
+        ``rollout_linear(condition, K, k, offsets, seed)``, the same episode under
+        ``u_t = (K_t x_t + k_t) + offsets_t`` without a Python controller (``common.envs`` does):
+        :func:`sample_condition` then uses it."""
         ...
 
     def cost(self, kind: str, condition: int) -> Cost:
@@ -74,10 +77,14 @@ def sample_condition(
     smooth_sigma: float = 0.0,
 ) -> list[Trajectory]:
     """``num_samples`` noisy episodes of ``policy`` in ``condition``, each refused if not finite."""
+    fast = getattr(env, "rollout_linear", None)
     trajs = []
     for n in range(num_samples):
         s = episode_seed(seed, iteration, condition, n)
         noise = sample_noise(np.random.default_rng(s), env.T, env.dU, smooth_sigma)
+        if fast is not None:  # the same episode as the controller below, bit for bit
+            trajs.append(fast(condition, policy.K, policy.k, policy.noise_terms(noise), seed=s))
+            continue
 
         def controller(t: int, x: np.ndarray, noise: np.ndarray = noise) -> np.ndarray:
             return policy.act(t, x, noise[t])
