@@ -1,7 +1,11 @@
-"""Env episode throughput through ``Env.rollout`` (linear feedback controller, points and their
-Jacobians recorded) against raw ``mujoco.rollout`` (one thread) on the same model, in the same
-run, alternating, best of ``--repeats`` each. Prints physics steps per second and the ratio for
-each robot (arm3, arm4: button; tendon3: pull).
+"""Env episode throughput against raw ``mujoco.rollout`` (one thread) on the same model, in the
+same run, alternating, best of ``--repeats`` each. Prints physics steps per second and the ratio
+for each robot (arm3, arm4: button; tendon3: pull), for both ways an env runs a linear-Gaussian
+policy's noisy episode (points and their Jacobians recorded):
+
+- ``rollout_linear``: the path the optimiser's sampler uses (``u = (K x + k) + chol·noise``, the
+  open-loop part precomputed, no Python controller);
+- ``rollout``: the generic path, a Python controller ``policy.act(t, x, noise[t])`` per step.
 
 The raw rollout replays the very episodes the env ran: the same initial states and the actions
 the controller chose, held for the substeps. Both then do the same physics (the same contacts),
@@ -20,19 +24,35 @@ import mujoco.rollout
 import numpy as np
 
 from common.envs import Env, make_env
+from common.trajopt.policy import LinearGaussianPolicy, sample_noise
 
 PAIRS = (("arm3", "button"), ("arm4", "button"), ("tendon3", "pull"))
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
-def env_run(env: Env, episodes: int) -> tuple[float, list[np.ndarray]]:
-    """Seconds for ``episodes`` rollouts with ``u = K x + k`` (cycling through the
-    conditions), and each episode's actions."""
+def policy_for(env: Env) -> LinearGaussianPolicy:
+    """A fixed random linear-Gaussian policy of the env's sizes (small gains, unit noise)."""
     rng = np.random.default_rng(0)
-    K, k = 0.1 * rng.normal(size=(env.dU, env.dX)), 0.1 * rng.normal(size=env.dU)
+    T, dU, dX = env.T, env.dU, env.dX
+    return LinearGaussianPolicy.from_covariance(0.1 * rng.normal(size=(T, dU, dX)),
+                                                0.1 * rng.normal(size=(T, dU)),
+                                                np.tile(0.1 * np.eye(dU), (T, 1, 1)))
+
+
+def env_run(env: Env, episodes: int, fast: bool) -> tuple[float, list[np.ndarray]]:
+    """Seconds for ``episodes`` noisy episodes of :func:`policy_for` (cycling through the
+    conditions, noise drawn beforehand), through ``rollout_linear`` if ``fast`` else through
+    ``rollout``; and each episode's actions."""
+    pol = policy_for(env)
+    noise = [sample_noise(np.random.default_rng(i), env.T, env.dU) for i in range(episodes)]
     start = time.perf_counter()
-    trajs = [env.rollout(i % env.n_conditions, lambda t, x: K @ x + k, seed=i)
-             for i in range(episodes)]
+    if fast:
+        trajs = [env.rollout_linear(i % env.n_conditions, pol.K, pol.k,
+                                    pol.noise_terms(noise[i]), seed=i) for i in range(episodes)]
+    else:
+        trajs = [env.rollout(i % env.n_conditions,
+                             lambda t, x, z=noise[i]: pol.act(t, x, z[t]), seed=i)
+                 for i in range(episodes)]
     return time.perf_counter() - start, [tr.U for tr in trajs]
 
 
@@ -54,18 +74,22 @@ def raw_run(env: Env, actions: list[np.ndarray]) -> float:
     return seconds
 
 
-def measure(robot: str, task: str, episodes: int, repeats: int) -> tuple[float, float, int]:
-    """Best physics steps/s of the env and of the raw replay (runs alternating), and the
-    substeps per env step."""
+def measure(robot: str, task: str, episodes: int, repeats: int
+            ) -> tuple[float, float, float, int]:
+    """Best physics steps/s of ``rollout_linear``, ``rollout`` and the raw replay (runs
+    alternating), and the substeps per env step."""
     env = make_env(robot, task)
     steps = episodes * env.T * env.config.substeps
-    env_run(env, 2)  # warm up
-    best_env = best_raw = 0.0
-    for _ in range(repeats):  # alternate, so that load from other processes hits both
-        seconds, actions = env_run(env, episodes)
-        best_env = max(best_env, steps / seconds)
-        best_raw = max(best_raw, steps / raw_run(env, actions))
-    return best_env, best_raw, env.config.substeps
+    env_run(env, 2, True)  # warm up
+    env_run(env, 2, False)
+    best = {"fast": 0.0, "generic": 0.0, "raw": 0.0}
+    for _ in range(repeats):  # alternate, so that load from other processes hits all three
+        seconds, actions = env_run(env, episodes, True)
+        best["fast"] = max(best["fast"], steps / seconds)
+        best["raw"] = max(best["raw"], steps / raw_run(env, actions))
+        seconds, _ = env_run(env, episodes, False)
+        best["generic"] = max(best["generic"], steps / seconds)
+    return best["fast"], best["generic"], best["raw"], env.config.substeps
 
 
 def main() -> None:
@@ -74,9 +98,10 @@ def main() -> None:
     p.add_argument("--repeats", type=int, default=5, help="alternating runs; best of each")
     a = p.parse_args()
     for robot, task in PAIRS:
-        ours, raw, sub = measure(robot, task, a.episodes, a.repeats)
-        print(f"{robot:8s} x {task:6s}: mujoco.rollout {raw:9,.0f} physics steps/s, "
-              f"env.rollout {ours:9,.0f} ({ours / sub:7,.0f} env steps/s), ratio {ours / raw:.0%}")
+        fast, generic, raw, sub = measure(robot, task, a.episodes, a.repeats)
+        print(f"{robot:8s} x {task:6s}: mujoco.rollout {raw:9,.0f} physics steps/s; "
+              f"rollout_linear {fast:9,.0f} ({fast / sub:7,.0f} env steps/s) {fast / raw:4.0%}; "
+              f"rollout {generic:9,.0f} {generic / raw:4.0%}")
 
 
 if __name__ == "__main__":

@@ -298,7 +298,8 @@ class Env:
         K, k, offsets = _linear_terms(K, k, offsets, T, dU, dX)
         X, U = np.empty((T, dX)), np.empty((T, dU))
         self.reset(condition, seed)
-        m, d, sense, record = self.model, self.data, self._sense_current, self._rollout_points.record
+        m, d = self.model, self.data
+        sense, record = self._sense_current, self._rollout_points.record
         ctrl, matmul, step1, step2, step = (self._ctrl, np.matmul, mujoco.mj_step1,
                                             mujoco.mj_step2, mujoco.mj_step)
         more = self.config.substeps - 1
