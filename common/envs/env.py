@@ -304,17 +304,19 @@ class Env:
                                             mujoco.mj_step2, mujoco.mj_step)
         more = self.config.substeps - 1
         for t in range(T):
-            x, u = X[t], U[t]
+            x = X[t]
             sense(x)
             record(t)
-            matmul(K[t], x, out=u)
-            u += k[t]
-            u += offsets[t]
-            ctrl[:] = u
+            matmul(K[t], x, out=ctrl)  # the action straight into MuJoCo's ctrl
+            ctrl += k[t]
+            ctrl += offsets[t]
             step2(m, d)
             if more:
                 step(m, d, more)
             step1(m, d)
+        # the actions again, all steps at once: a stacked product is one gemv per step, as above
+        np.add(np.matmul(K, X[:, :, None], out=U[:, :, None])[:, :, 0], k, out=U)
+        U += offsets
         if not math.isfinite(U.sum()):
             bad = int(np.argmax(~np.isfinite(U).all(axis=1)))
             raise ValueError(f"action must be finite, got {U[bad]} at step {bad}")
