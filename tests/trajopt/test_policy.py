@@ -58,3 +58,17 @@ def test_noise_is_seeded_and_unit_variance():
     np.testing.assert_allclose(np.var(a, axis=0), np.var(w, axis=0))
     lag1 = lambda n: np.mean([np.corrcoef(n[:-1, i], n[1:, i])[0, 1] for i in range(2)])  # noqa: E731
     assert lag1(a) > 0.8 and abs(lag1(w)) < 0.3
+
+
+def test_noise_terms_are_acts_open_loop_part_bit_for_bit():
+    rng = np.random.default_rng(5)
+    L = rng.standard_normal((7, 3, 3))
+    cov = L @ np.swapaxes(L, 1, 2) + 0.1 * np.eye(3)
+    pol = LinearGaussianPolicy.from_covariance(rng.standard_normal((7, 3, 4)),
+                                               rng.standard_normal((7, 3)), cov)
+    noise, x = rng.standard_normal((7, 3)), rng.standard_normal(4)
+    terms = pol.noise_terms(noise)
+    for t in range(7):
+        assert ((pol.K[t] @ x + pol.k[t]) + terms[t]).tobytes() == pol.act(t, x, noise[t]).tobytes()
+    with pytest.raises(ValueError, match="noise must have shape"):
+        pol.noise_terms(noise[:-1])
