@@ -2,8 +2,10 @@
 step into preallocated buffers and assembled once, vectorised, at the end (a rollout's ``T``
 steps, or a single step for :meth:`Env.points`).
 
-Per step there are only three copies (four for tendon3): all site positions, the subtree
-centres of mass ``data.subtree_com`` and the dof motion axes ``data.cdof``, plus ``data.ten_J``.
+Per step there is only one copy: all site positions, the subtree centres of mass
+``data.subtree_com`` and the dof motion axes ``data.cdof`` (plus ``data.ten_J`` for tendon3) lie
+in one span of MjData's buffer, which :func:`data_window` views and checks once (one copy per
+array and step where they do not).
 :meth:`PointRecorder.assemble` then computes the joint-space Jacobians for all steps at once
 with MuJoCo's own formula (``mj_jac``: column ``i`` of a point's Jacobian is
 ``cdof_i[3:] + cdof_i[:3] × (p − subtree_com[root])`` on the dof chain above the point's body,
@@ -48,6 +50,34 @@ def cross_last(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+MAX_WINDOW = 1 << 14  # doubles: a wider span of MjData is copied field by field instead
+
+
+def data_window(sources: dict[str, np.ndarray]) -> tuple[np.ndarray, dict[str, int]] | None:
+    """One read-only float64 view of the MjData memory spanning every array of ``sources``
+    (MuJoCo allocates them in one buffer), and each array's offset in it; ``None`` when they
+    are not float64 arrays that such a view covers exactly, or span more than
+    :data:`MAX_WINDOW` doubles. One copy of the view per step then records them all."""
+    arrays = {k: v for k, v in sources.items() if v.size}
+    if not arrays or any(v.dtype != np.float64 or not v.flags.c_contiguous
+                         for v in arrays.values()):
+        return None
+    addr = {k: v.__array_interface__["data"][0] for k, v in arrays.items()}
+    first = min(addr, key=addr.get)
+    start, end = addr[first], max(addr[k] + v.nbytes for k, v in arrays.items())
+    if (end - start) // 8 > MAX_WINDOW or any((a - start) % 8 for a in addr.values()):
+        return None
+    window = np.lib.stride_tricks.as_strided(arrays[first], shape=((end - start) // 8,),
+                                             strides=(8,), writeable=False)
+    offsets = {k: (a - start) // 8 for k, a in addr.items()}
+    for k, v in arrays.items():  # the view holds each array, at its offset, value for value
+        part = window[offsets[k] : offsets[k] + v.size]
+        if part.__array_interface__["data"][0] != addr[k] or not np.array_equal(
+                part, v.ravel(), equal_nan=True):
+            return None
+    return window, offsets
+
+
 class PointRecorder:
     """Buffers for ``T`` steps of ``P`` points of one model and data.
 
@@ -55,32 +85,42 @@ class PointRecorder:
     dofs ordered robot first, then objects, one per joint."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, point_ids: np.ndarray,
-                 agent: JointState | TendonState, T: int) -> None:
+                 agent: JointState | TendonState, T: int, *, window: bool = True) -> None:
+        """``window=False`` copies array by array even where one MjData span holds them."""
         self.model, self.data, self.agent, self.T = model, data, agent, T
         self._ids = np.asarray(point_ids, dtype=np.intp)
         self._roots = model.body_rootid[model.site_bodyid[self._ids]].astype(np.intp)
         self._chains = dof_chains(model, self._ids)
-        self._sites = np.empty((T, *data.site_xpos.shape))  # all sites: one copy per step
-        self._com = np.empty((T, *data.subtree_com.shape))
-        self._cdof = np.empty((T, *data.cdof.shape))
-        self._site_xpos, self._subtree_com, self._data_cdof = (data.site_xpos, data.subtree_com,
-                                                               data.cdof)
-        self._ten_J = np.empty((T, *data.ten_J.shape)) if isinstance(agent, TendonState) else None
+        sources = {"sites": data.site_xpos, "com": data.subtree_com, "cdof": data.cdof}
+        if isinstance(agent, TendonState):
+            sources["ten_J"] = data.ten_J
+        self._tendon = "ten_J" in sources
+        window = data_window(sources) if window else None
+        if window is not None:  # one copy per step of the MjData span holding them all
+            self._window, offsets = window
+            self._rows = np.empty((T, self._window.size))
+            self._buffers = {k: self._rows[:, offsets[k] : offsets[k] + v.size]
+                             .reshape(T, *v.shape) for k, v in sources.items()}
+        else:  # one copy per array and step
+            self._window = None
+            self._buffers = {k: np.empty((T, *v.shape)) for k, v in sources.items()}
+            self._pairs = tuple((self._buffers[k], v) for k, v in sources.items())
 
     def record(self, t: int) -> None:
         """Store step ``t`` from the data (position and velocity stages must be current)."""
-        self._sites[t] = self._site_xpos
-        self._com[t] = self._subtree_com
-        self._cdof[t] = self._data_cdof
-        if self._ten_J is not None:
-            self._ten_J[t] = self.data.ten_J
+        if self._window is not None:
+            self._rows[t] = self._window
+            return
+        for buf, src in self._pairs:
+            buf[t] = src
 
     def joint_jacobians(self, steps: int | None = None) -> np.ndarray:
         """``[steps, P, 3, nv]``: each point's ``mj_jacSite`` translational Jacobian at each of
         the first ``steps`` (default all) recorded steps."""
         n = self.T if steps is None else steps
-        offset = self._sites[:n, self._ids] - self._com[:n, self._roots]  # [n, P, 3]
-        cdof = self._cdof[:n, None]  # [n, 1, nv, 6]
+        b = self._buffers
+        offset = b["sites"][:n, self._ids] - b["com"][:n, self._roots]  # [n, P, 3]
+        cdof = b["cdof"][:n, None]  # [n, 1, nv, 6]
         columns = cdof[..., 3:] + cross_last(cdof[..., :3], offset[:, :, None])  # [n, P, nv, 3]
         columns = np.where(self._chains[None, :, :, None], columns, 0.0)
         return np.swapaxes(columns, 2, 3)
@@ -94,7 +134,7 @@ class PointRecorder:
         jac = np.zeros((*jacq.shape[:3], dX))
         jac[..., :na] = jacq[..., :na]
         jac[..., 2 * na : na + nv] = jacq[..., na:]
-        if self._ten_J is not None:
-            dl_dq = self.agent.robot_columns(self._ten_J[:n])  # [n, na, na]
+        if self._tendon:
+            dl_dq = self.agent.robot_columns(self._buffers["ten_J"][:n])  # [n, na, na]
             jac[..., :na] = jac[..., :na] @ np.linalg.inv(dl_dq)[:, None]
-        return self._sites[:n, self._ids], jac
+        return self._buffers["sites"][:n, self._ids], jac

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from common.envs import PAIRS, make_env
+from common.envs.points import PointRecorder
 from common.trajopt.policy import LinearGaussianPolicy, init_pd, sample_noise
 from common.trajopt.sampling import NonFiniteSampleError, check_finite, sample_condition
 
@@ -63,6 +64,19 @@ def test_recorded_jacobians_are_mj_jacsite_bit_for_bit(env):
             ref = np.zeros((3, m.nv))
             mujoco.mj_jacSite(m, d, ref, None, int(sid))
             assert ours[p].tobytes() == ref.tobytes()
+
+
+def test_one_window_copy_per_step_records_what_array_copies_do(env):
+    rec = env._rollout_points
+    assert rec._window is not None  # every shipped model takes the one-copy path
+    plain = PointRecorder(env.model, env.data, env._point_ids, env.agent, env.T, window=False)
+    env.reset(1, seed=4)
+    for t in range(env.T):
+        rec.record(t)
+        plain.record(t)
+        env.step(np.full(env.dU, 0.5 * np.sin(t)))
+    for a, b in zip(rec.assemble(env.dX), plain.assemble(env.dX), strict=True):
+        assert a.tobytes() == b.tobytes()
 
 
 def test_sampler_takes_the_fast_path_and_gets_the_same_samples():
