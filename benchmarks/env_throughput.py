@@ -10,6 +10,8 @@ policy's noisy episode (points and their Jacobians recorded):
 The raw rollout replays the very episodes the env ran: the same initial states and the actions
 the controller chose, held for the substeps. Both then do the same physics (the same contacts),
 so the ratio measures the env's own overhead: stepping, state, points, Jacobians, controller.
+Times are this process's CPU seconds (``--wall``: wall-clock), so that other processes on a
+shared machine slow neither side.
 
     .venv/bin/python benchmarks/env_throughput.py [--episodes 40 --repeats 5]
 """
@@ -25,6 +27,8 @@ import numpy as np
 
 from common.envs import Env, make_env
 from common.trajopt.policy import LinearGaussianPolicy, sample_noise
+
+CLOCK = [time.process_time]  # CPU seconds of this process: robust to other processes' load
 
 PAIRS = (("arm3", "button"), ("arm4", "button"), ("tendon3", "pull"))
 FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -45,7 +49,7 @@ def env_run(env: Env, episodes: int, fast: bool) -> tuple[float, list[np.ndarray
     ``rollout``; and each episode's actions."""
     pol = policy_for(env)
     noise = [sample_noise(np.random.default_rng(i), env.T, env.dU) for i in range(episodes)]
-    start = time.perf_counter()
+    start = CLOCK[0]()
     if fast:
         trajs = [env.rollout_linear(i % env.n_conditions, pol.K, pol.k,
                                     pol.noise_terms(noise[i]), seed=i) for i in range(episodes)]
@@ -53,7 +57,7 @@ def env_run(env: Env, episodes: int, fast: bool) -> tuple[float, list[np.ndarray
         trajs = [env.rollout(i % env.n_conditions,
                              lambda t, x, z=noise[i]: pol.act(t, x, z[t]), seed=i)
                  for i in range(episodes)]
-    return time.perf_counter() - start, [tr.U for tr in trajs]
+    return CLOCK[0]() - start, [tr.U for tr in trajs]
 
 
 def raw_run(env: Env, actions: list[np.ndarray]) -> float:
@@ -68,9 +72,9 @@ def raw_run(env: Env, actions: list[np.ndarray]) -> float:
             states.append(np.empty(mujoco.mj_stateSize(env.model, FULL)))
             mujoco.mj_getState(env.model, env.data, states[-1], FULL)
         control = np.stack([np.repeat(actions[i], sub, axis=0) for i in ids])
-        start = time.perf_counter()
+        start = CLOCK[0]()
         mujoco.rollout.rollout(env.model, data, np.stack(states), control)
-        seconds += time.perf_counter() - start
+        seconds += CLOCK[0]() - start
     return seconds
 
 
@@ -96,7 +100,10 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--episodes", type=int, default=40)
     p.add_argument("--repeats", type=int, default=5, help="alternating runs; best of each")
+    p.add_argument("--wall", action="store_true", help="time wall-clock seconds, not CPU")
     a = p.parse_args()
+    if a.wall:
+        CLOCK[0] = time.perf_counter
     for robot, task in PAIRS:
         fast, generic, raw, sub = measure(robot, task, a.episodes, a.repeats)
         print(f"{robot:8s} x {task:6s}: mujoco.rollout {raw:9,.0f} physics steps/s; "

@@ -300,14 +300,13 @@ class Env:
         self.reset(condition, seed)
         m, d = self.model, self.data
         sense, record = self._sense_current, self._rollout_points.record
-        ctrl, matmul, step1, step2, step = (self._ctrl, np.matmul, mujoco.mj_step1,
-                                            mujoco.mj_step2, mujoco.mj_step)
+        ctrl, step1, step2, step = self._ctrl, mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_step
         more = self.config.substeps - 1
         for t in range(T):
             x = X[t]
             sense(x)
             record(t)
-            matmul(K[t], x, out=ctrl)  # the action straight into MuJoCo's ctrl
+            K[t].dot(x, ctrl)  # the action straight into ctrl (the gemv of K[t] @ x, cheaper)
             ctrl += k[t]
             ctrl += offsets[t]
             step2(m, d)

@@ -90,7 +90,7 @@ class PointRecorder:
         self.model, self.data, self.agent, self.T = model, data, agent, T
         self._ids = np.asarray(point_ids, dtype=np.intp)
         self._roots = model.body_rootid[model.site_bodyid[self._ids]].astype(np.intp)
-        self._chains = dof_chains(model, self._ids)
+        self._pair_point, self._pair_dof = np.nonzero(dof_chains(model, self._ids))
         sources = {"sites": data.site_xpos, "com": data.subtree_com, "cdof": data.cdof}
         if isinstance(agent, TendonState):
             sources["ten_J"] = data.ten_J
@@ -114,26 +114,32 @@ class PointRecorder:
         for buf, src in self._pairs:
             buf[t] = src
 
+    def _chain_columns(self, n: int) -> np.ndarray:
+        """``[n, pairs, 3]``: the Jacobian column of each (point, dof) pair on a dof chain
+        (``_pair_point``, ``_pair_dof``) at each of the first ``n`` steps; the other
+        columns are zero."""
+        b, p, i = self._buffers, self._pair_point, self._pair_dof
+        offset = b["sites"][:n, self._ids[p]] - b["com"][:n, self._roots[p]]
+        cdof = b["cdof"][:n, i]  # [n, pairs, 6]
+        return cdof[..., 3:] + cross_last(cdof[..., :3], offset)
+
     def joint_jacobians(self, steps: int | None = None) -> np.ndarray:
         """``[steps, P, 3, nv]``: each point's ``mj_jacSite`` translational Jacobian at each of
         the first ``steps`` (default all) recorded steps."""
         n = self.T if steps is None else steps
-        b = self._buffers
-        offset = b["sites"][:n, self._ids] - b["com"][:n, self._roots]  # [n, P, 3]
-        cdof = b["cdof"][:n, None]  # [n, 1, nv, 6]
-        columns = cdof[..., 3:] + cross_last(cdof[..., :3], offset[:, :, None])  # [n, P, nv, 3]
-        columns = np.where(self._chains[None, :, :, None], columns, 0.0)
-        return np.swapaxes(columns, 2, 3)
+        jacq = np.zeros((n, len(self._ids), 3, self.model.nv))
+        jacq[:, self._pair_point, :, self._pair_dof] = np.swapaxes(self._chain_columns(n), 0, 1)
+        return jacq
 
     def assemble(self, dX: int, steps: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Fresh arrays of the first ``steps`` (default all) recorded steps: positions
-        ``[steps, P, 3]`` and Jacobians w.r.t. ``x`` ``[steps, P, 3, dX]``."""
+        ``[steps, P, 3]`` and Jacobians w.r.t. ``x`` ``[steps, P, 3, dX]``. Robot dof ``i``
+        goes to column ``i`` (then the tendon chain rule), object dof ``i`` to ``na + i``."""
         n = self.T if steps is None else steps
-        na, nv = self.agent.n, self.model.nv
-        jacq = self.joint_jacobians(n)
-        jac = np.zeros((*jacq.shape[:3], dX))
-        jac[..., :na] = jacq[..., :na]
-        jac[..., 2 * na : na + nv] = jacq[..., na:]
+        na = self.agent.n
+        cols = np.where(self._pair_dof < na, self._pair_dof, na + self._pair_dof)
+        jac = np.zeros((n, len(self._ids), 3, dX))
+        jac[:, self._pair_point, :, cols] = np.swapaxes(self._chain_columns(n), 0, 1)
         if self._tendon:
             dl_dq = self.agent.robot_columns(self._buffers["ten_J"][:n])  # [n, na, na]
             jac[..., :na] = jac[..., :na] @ np.linalg.inv(dl_dq)[:, None]
