@@ -27,7 +27,7 @@ import numpy as np
 
 from common.costs import Cost
 from common.envs import objectives
-from common.envs.model import build_model, joint_dofs, place_task
+from common.envs.model import ANCHOR, anchor_pose, build_model, joint_dofs, place_task
 from common.envs.points import PointRecorder
 from common.envs.render import Camera
 from common.envs.robots import ROBOTS, RobotSpec
@@ -85,6 +85,9 @@ class Env:
         self.data = mujoco.MjData(self.model)
         self._init_layout()
         self._markers = tuple(self._marker_positions(c) for c in range(self.n_conditions))
+        anchor = self.model.body(ANCHOR)  # reset writes each condition's pose into these views
+        self._anchor = (anchor.pos, anchor.quat)
+        self._poses = tuple(anchor_pose(p) for p in self.task_spec.placements)
         self._camera = Camera(self.model)
         self.reset(0)
 
@@ -196,7 +199,8 @@ class Env:
         """Start an episode of ``condition``; the initial state depends only on
         ``(condition, seed)``. Returns ``x0``."""
         self._condition = self._check_condition(condition)
-        place_task(self.model, self.task_spec.placements[self._condition])
+        pos, quat = self._poses[self._condition]  # place_task, its arrays computed once
+        self._anchor[0][:], self._anchor[1][:] = pos, quat
         self._load_home(self.data, np.random.default_rng([int(seed), self._condition]))
         return self.state()
 

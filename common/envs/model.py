@@ -81,12 +81,17 @@ def anchor_to_world(placement: Placement, local: np.ndarray) -> np.ndarray:
     return np.array([placement.radius * c + c * x - s * y, placement.radius * s + s * x + c * y, z])
 
 
+def anchor_pose(placement: Placement) -> tuple[np.ndarray, np.ndarray]:
+    """The task anchor's world position ``[3]`` and quaternion ``[4]`` at ``placement``."""
+    a = math.radians(placement.angle)
+    return (anchor_to_world(placement, np.zeros(3)),
+            np.array([math.cos(a / 2), 0.0, 0.0, math.sin(a / 2)]))
+
+
 def place_task(model: mujoco.MjModel, placement: Placement) -> None:
     """Move the task anchor of ``model`` to ``placement`` (in place; kinematics not updated)."""
     body = model.body(ANCHOR)
-    a = math.radians(placement.angle)
-    body.pos[:] = anchor_to_world(placement, np.zeros(3))
-    body.quat[:] = (math.cos(a / 2), 0.0, 0.0, math.sin(a / 2))
+    body.pos[:], body.quat[:] = anchor_pose(placement)
 
 
 def joint_dofs(model: mujoco.MjModel, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
