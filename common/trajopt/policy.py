@@ -108,7 +108,11 @@ def sample_noise(
     s = np.arange(-radius, radius + 1)
     kernel = np.exp(-0.5 * (s / smooth_sigma) ** 2)
     kernel /= kernel.sum()
-    padded = np.pad(noise, ((radius, radius), (0, 0)), mode="symmetric")
+    if radius <= T:  # np.pad's "symmetric" mode, the same copies without its overhead
+        padded = np.concatenate([noise[radius - 1 :: -1] if radius else noise[:0], noise,
+                                 noise[: -radius - 1 : -1]])
+    else:
+        padded = np.pad(noise, ((radius, radius), (0, 0)), mode="symmetric")
     windows = np.lib.stride_tricks.sliding_window_view(padded, 2 * radius + 1, axis=0)
     smooth = windows[:T] @ kernel
     var_after = np.maximum(np.var(smooth, axis=0), 1e-12)

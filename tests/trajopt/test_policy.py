@@ -72,3 +72,18 @@ def test_noise_terms_are_acts_open_loop_part_bit_for_bit():
         assert ((pol.K[t] @ x + pol.k[t]) + terms[t]).tobytes() == pol.act(t, x, noise[t]).tobytes()
     with pytest.raises(ValueError, match="noise must have shape"):
         pol.noise_terms(noise[:-1])
+
+
+@pytest.mark.parametrize("sigma", [0.1, 0.3, 2.0, 30.0])
+def test_smooth_noise_pads_as_np_pad_symmetric(sigma):
+    T, dU = 40, 3
+    raw = np.random.default_rng(2).standard_normal((T, dU))
+    radius = int(4 * sigma + 0.5)
+    padded = np.pad(raw, ((radius, radius), (0, 0)), mode="symmetric")
+    s = np.arange(-radius, radius + 1)
+    kernel = np.exp(-0.5 * (s / sigma) ** 2)
+    kernel /= kernel.sum()
+    smooth = np.lib.stride_tricks.sliding_window_view(padded, 2 * radius + 1, axis=0)[:T] @ kernel
+    want = smooth * np.sqrt(np.var(raw, axis=0) / np.maximum(np.var(smooth, axis=0), 1e-12))
+    got = sample_noise(np.random.default_rng(2), T, dU, smooth_sigma=sigma)
+    assert got.tobytes() == want.tobytes()
