@@ -320,7 +320,7 @@ class Env:
         # the actions again, all steps at once: a stacked product is one gemv per step, as above
         np.add(np.matmul(K, X[:, :, None], out=U[:, :, None])[:, :, 0], k, out=U)
         U += offsets
-        if not math.isfinite(U.sum()):
+        if not math.isfinite(U.sum()) and not np.isfinite(U).all():
             bad = int(np.argmax(~np.isfinite(U).all(axis=1)))
             raise ValueError(f"action must be finite, got {U[bad]} at step {bad}")
         pts, jac = self._rollout_points.assemble(dX)
