@@ -116,7 +116,8 @@ def test_bad_terms_are_refused_before_anything_runs():
 
 
 @pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning", "ignore:invalid:RuntimeWarning")
-def test_a_non_finite_action_is_refused_with_its_step():
+def test_a_non_finite_action_is_refused_with_its_step(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the unstable step to ./MUJOCO_LOG.TXT
     env = make_env("arm3", "button", T=10)
     K = np.zeros((env.T, env.dU, env.dX))
     K[6] = 1e308  # finite gains whose action overflows at step 6
