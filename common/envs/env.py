@@ -27,7 +27,7 @@ import numpy as np
 
 from common.costs import Cost
 from common.envs import objectives
-from common.envs.model import build_model, joint_dofs, place_task
+from common.envs.model import ANCHOR, anchor_pose, build_model, joint_dofs, place_task
 from common.envs.points import PointRecorder
 from common.envs.render import Camera
 from common.envs.robots import ROBOTS, RobotSpec
@@ -85,6 +85,9 @@ class Env:
         self.data = mujoco.MjData(self.model)
         self._init_layout()
         self._markers = tuple(self._marker_positions(c) for c in range(self.n_conditions))
+        anchor = self.model.body(ANCHOR)  # reset writes each condition's pose into these views
+        self._anchor = (anchor.pos, anchor.quat)
+        self._poses = tuple(anchor_pose(p) for p in self.task_spec.placements)
         self._camera = Camera(self.model)
         self.reset(0)
 
@@ -196,7 +199,8 @@ class Env:
         """Start an episode of ``condition``; the initial state depends only on
         ``(condition, seed)``. Returns ``x0``."""
         self._condition = self._check_condition(condition)
-        place_task(self.model, self.task_spec.placements[self._condition])
+        pos, quat = self._poses[self._condition]  # place_task, its arrays computed once
+        self._anchor[0][:], self._anchor[1][:] = pos, quat
         self._load_home(self.data, np.random.default_rng([int(seed), self._condition]))
         return self.state()
 
@@ -284,6 +288,44 @@ class Env:
         pts, jac = self._rollout_points.assemble(self.dX)
         return Trajectory(X, U, pts, jac, self.point_names, self._condition, int(seed))
 
+    def rollout_linear(self, condition: int, K: np.ndarray, k: np.ndarray, offsets: np.ndarray,
+                       seed: int = 0) -> Trajectory:
+        """:meth:`rollout` under ``u_t = (K_t x_t + k_t) + offsets_t``, the sampler's fast path.
+
+        ``K [T, dU, dX]``, ``k`` and ``offsets [T, dU]`` (a linear-Gaussian policy's gains,
+        offsets and noise terms ``chol_t·ε_t``). The same floating-point operations in the same
+        order as :meth:`rollout` with the controller ``K[t] @ x + k[t] + offsets[t]``, so the
+        episode is bit-identical to it; the loop has no closure, no copy and no per-step check:
+        the actions' finiteness is checked once at the end (ValueError naming the first bad
+        step), and a non-finite ``K``, ``k`` or ``offsets`` is refused before anything runs."""
+        T, dU, dX = self.T, self.dU, self.dX
+        K, k, offsets = _linear_terms(K, k, offsets, T, dU, dX)
+        X, U = np.empty((T, dX)), np.empty((T, dU))
+        self.reset(condition, seed)
+        m, d = self.model, self.data
+        sense, record = self._sense_current, self._rollout_points.record
+        ctrl, step1, step2, step = self._ctrl, mujoco.mj_step1, mujoco.mj_step2, mujoco.mj_step
+        more = self.config.substeps - 1
+        for t in range(T):
+            x = X[t]
+            sense(x)
+            record(t)
+            K[t].dot(x, ctrl)  # the action straight into ctrl (the gemv of K[t] @ x, cheaper)
+            ctrl += k[t]
+            ctrl += offsets[t]
+            step2(m, d)
+            if more:
+                step(m, d, more)
+            step1(m, d)
+        # the actions again, all steps at once: a stacked product is one gemv per step, as above
+        np.add(np.matmul(K, X[:, :, None], out=U[:, :, None])[:, :, 0], k, out=U)
+        U += offsets
+        if not math.isfinite(U.sum()) and not np.isfinite(U).all():
+            bad = int(np.argmax(~np.isfinite(U).all(axis=1)))
+            raise ValueError(f"action must be finite, got {U[bad]} at step {bad}")
+        pts, jac = self._rollout_points.assemble(dX)
+        return Trajectory(X, U, pts, jac, self.point_names, self._condition, int(seed))
+
     def cost(self, kind: str, condition: int, *,
              action_weight: float = objectives.ACTION_WEIGHT) -> Cost:
         """The ``"shaped"`` or ``"sparse"`` cost of ``condition`` (proxy tasks: both the same)."""
@@ -299,6 +341,21 @@ class Env:
     def render(self, width: int = 64, height: int = 64, camera: str = "top") -> np.ndarray:
         """``[height, width, 3]`` uint8 image of the current state (offscreen)."""
         return self._camera.render(self.data.qpos, self.data.qvel, width, height, camera)
+
+
+def _linear_terms(K: np.ndarray, k: np.ndarray, offsets: np.ndarray, T: int, dU: int,
+                  dX: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``K, k, offsets`` as float arrays of shapes ``[T, dU, dX]``, ``[T, dU]``, ``[T, dU]``;
+    ValueError if not those shapes or not finite."""
+    out = []
+    for name, v, shape in (("K", K, (T, dU, dX)), ("k", k, (T, dU)), ("offsets", offsets, (T, dU))):
+        v = np.asarray(v, dtype=float)
+        if v.shape != shape:
+            raise ValueError(f"{name} must have shape {shape}, got {v.shape}")
+        if not np.isfinite(v).all():
+            raise ValueError(f"{name} must be finite")
+        out.append(v)
+    return out[0], out[1], out[2]
 
 
 def make_env(robot: str, task: str, *, T: int = 100, dt: float = 0.05, substeps: int = 5,

@@ -83,6 +83,16 @@ class LinearGaussianPolicy:
             u = u + self.chol_pol_covar[t] @ noise
         return u
 
+    def noise_terms(self, noise: np.ndarray) -> np.ndarray:
+        """``chol_t @ noise_t`` for every step, ``[T, dU]`` from standard-normal ``noise
+        [T, dU]``: the open-loop part of :meth:`act`'s noisy action, so that an episode's
+        ``act(t, x, noise[t])`` is ``(K[t] @ x + k[t]) + noise_terms(noise)[t]``, bit for bit
+        (one stacked matrix-vector product per step, as ``act`` does)."""
+        noise = np.asarray(noise, dtype=float)
+        if noise.shape != (self.T, self.dU):
+            raise ValueError(f"noise must have shape {(self.T, self.dU)}, got {noise.shape}")
+        return np.matmul(self.chol_pol_covar, noise[:, :, None])[:, :, 0]
+
 
 def sample_noise(
     rng: np.random.Generator, T: int, dU: int, smooth_sigma: float = 0.0
@@ -98,7 +108,11 @@ def sample_noise(
     s = np.arange(-radius, radius + 1)
     kernel = np.exp(-0.5 * (s / smooth_sigma) ** 2)
     kernel /= kernel.sum()
-    padded = np.pad(noise, ((radius, radius), (0, 0)), mode="symmetric")
+    if radius <= T:  # np.pad's "symmetric" mode, the same copies without its overhead
+        padded = np.concatenate([noise[radius - 1 :: -1] if radius else noise[:0], noise,
+                                 noise[: -radius - 1 : -1]])
+    else:
+        padded = np.pad(noise, ((radius, radius), (0, 0)), mode="symmetric")
     windows = np.lib.stride_tricks.sliding_window_view(padded, 2 * radius + 1, axis=0)
     smooth = windows[:T] @ kernel
     var_after = np.maximum(np.var(smooth, axis=0), 1e-12)
