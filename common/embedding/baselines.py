@@ -10,10 +10,10 @@ import torch
 
 from common.embedding.data import ProxyData
 from common.embedding.embedding import FitResult, MappedEmbedding
-from common.embedding.maps import LinearMap, MLPMap, init_mlp, mlp_forward
+from common.embedding.maps import LinearMap, MLPMap, init_mlp
 from common.embedding.normalize import Normalizer
 from common.embedding.pairing import Pairing, paired_states
-from common.embedding.training import AdamSchedule, train_adam
+from common.embedding.training import AdamSchedule, mean_sq_dist, mlp_train_forward, train_adam
 
 
 @dataclass(frozen=True)
@@ -67,12 +67,11 @@ def fit_direct(data: ProxyData, pairing: Pairing, cfg: DirectConfig, seed: int,
     gen = torch.Generator().manual_seed(seed)
     W, b = init_mlp([data.source_dim, *cfg.hidden, data.target_dim], gen)
 
-    def terms(idx: torch.Tensor) -> dict[str, torch.Tensor]:
-        err = zt[idx] - mlp_forward(W, b, zs[idx])
-        return {"mse": (err * err).sum(-1).mean()}
+    def terms(xs: torch.Tensor, xt: torch.Tensor) -> dict[str, torch.Tensor]:
+        return {"mse": mean_sq_dist(mlp_train_forward(W, b, xs), xt)}
 
     schedule = AdamSchedule(cfg.epochs, cfg.batch_size, cfg.lr)
-    logs = train_adam([*W, *b], terms, {"mse": 1.0}, len(zs), schedule, gen)
+    logs = train_adam([*W, *b], terms, {"mse": 1.0}, (zs, zt), schedule, gen)
     emb = MappedEmbedding("direct", norms[0], MLPMap.from_tensors(W, b),
                           norms[1], LinearMap.identity(data.target_dim),
                           {"pairing_version": pairing.version})

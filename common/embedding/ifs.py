@@ -15,10 +15,16 @@ import torch
 
 from common.embedding.data import ProxyData
 from common.embedding.embedding import FitResult, MappedEmbedding
-from common.embedding.maps import MLPMap, init_mlp, mlp_forward
+from common.embedding.maps import MLPMap, init_mlp
 from common.embedding.normalize import Normalizer
 from common.embedding.pairing import Pairing, mean_step_offset, paired_states
-from common.embedding.training import AdamSchedule, EpochLog, train_adam
+from common.embedding.training import (
+    AdamSchedule,
+    EpochLog,
+    mean_sq_dist,
+    mlp_train_forward,
+    train_adam,
+)
 
 
 @dataclass(frozen=True)
@@ -29,7 +35,13 @@ class IFSConfig:
         default with feature_dim 60 is the authors' x → 60 → 60 → 60.
     feature_dim: size of the shared feature space.
     decoder_hidden: hidden layer sizes of Dec_S and Dec_T (features → hidden → state).
-    epochs, batch_size, lr: Adam schedule.
+    epochs, batch_size, lr: Adam schedule (a batch_size ≥ the pairs trains full batch).
+    holdout: share of the pairs, in [0, 1), held out (seeded) for an early stop on their loss;
+        0 (the default) trains all `epochs` on all pairs.
+    eval_every: with a holdout, epochs between evaluations of the held-out loss.
+    patience: with a holdout, evaluations without a relative improvement of more than `tol`
+        after which training stops.
+    tol: relative improvement of the held-out loss that counts as progress.
     w_ae_S, w_ae_T, w_sim: weights of the two autoencoder terms and of the similarity term.
     """
 
@@ -39,6 +51,10 @@ class IFSConfig:
     epochs: int = 200
     batch_size: int = 256
     lr: float = 1e-3
+    holdout: float = 0.0
+    eval_every: int = 5
+    patience: int = 3
+    tol: float = 1e-3
     w_ae_S: float = 1.0
     w_ae_T: float = 1.0
     w_sim: float = 1.0
@@ -63,17 +79,12 @@ def _init_nets(d_S: int, d_T: int, cfg: IFSConfig, gen: torch.Generator) -> _Net
     return _Nets(enc(d_S), enc(d_T), dec(d_S), dec(d_T))
 
 
-def _sq(a: torch.Tensor) -> torch.Tensor:
-    return (a * a).sum(-1).mean()
-
-
-def _loss_fn(nets: _Nets, zs: torch.Tensor, zt: torch.Tensor):
-    def terms(idx: torch.Tensor) -> dict[str, torch.Tensor]:
-        xs, xt = zs[idx], zt[idx]
-        fs, gt = mlp_forward(*nets.f, xs), mlp_forward(*nets.g, xt)
-        return {"ae_S": _sq(xs - mlp_forward(*nets.dec_S, fs)),
-                "ae_T": _sq(xt - mlp_forward(*nets.dec_T, gt)),
-                "sim": _sq(fs - gt)}
+def _loss_fn(nets: _Nets):
+    def terms(xs: torch.Tensor, xt: torch.Tensor) -> dict[str, torch.Tensor]:
+        fs, gt = mlp_train_forward(*nets.f, xs), mlp_train_forward(*nets.g, xt)
+        return {"ae_S": mean_sq_dist(mlp_train_forward(*nets.dec_S, fs), xs),
+                "ae_T": mean_sq_dist(mlp_train_forward(*nets.dec_T, gt), xt),
+                "sim": mean_sq_dist(fs, gt)}
     return terms
 
 
@@ -89,8 +100,9 @@ def _train(nets: _Nets, data: ProxyData, pairing: Pairing, norms: tuple, cfg: IF
     zs = torch.as_tensor(norms[0](xs), dtype=torch.float32)
     zt = torch.as_tensor(norms[1](xt), dtype=torch.float32)
     weights = {"ae_S": cfg.w_ae_S, "ae_T": cfg.w_ae_T, "sim": cfg.w_sim}
-    schedule = AdamSchedule(cfg.epochs, cfg.batch_size, cfg.lr)
-    return train_adam(nets.parameters(), _loss_fn(nets, zs, zt), weights, len(zs), schedule, gen)
+    schedule = AdamSchedule(cfg.epochs, cfg.batch_size, cfg.lr, cfg.holdout, cfg.eval_every,
+                            cfg.patience, cfg.tol)
+    return train_adam(nets.parameters(), _loss_fn(nets), weights, (zs, zt), schedule, gen)
 
 
 def fit_ifs(data: ProxyData, pairing: Pairing, cfg: IFSConfig, seed: int,
@@ -100,5 +112,5 @@ def fit_ifs(data: ProxyData, pairing: Pairing, cfg: IFSConfig, seed: int,
     nets = _init_nets(data.source_dim, data.target_dim, cfg, gen)
     logs = _train(nets, data, pairing, norms, cfg, gen)
     info = {"final_loss": logs[-1].loss if logs else float("nan"),
-            "mean_step_offset": mean_step_offset(pairing)}
+            "mean_step_offset": mean_step_offset(pairing), "epochs_run": len(logs)}
     return FitResult(_embedding(nets, *norms, pairing.version), pairing, tuple(logs), info)
