@@ -85,7 +85,16 @@ def mean_sq_dist(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 
 def _weighted(terms: Mapping[str, torch.Tensor], weights: Mapping[str, float]) -> torch.Tensor:
-    return sum(weights[k] * v for k, v in terms.items())  # type: ignore[return-value]
+    """Σ_k weights[k]·terms[k], without the multiplications by 1 (the same floats, fewer
+    autograd nodes)."""
+    total = None
+    for k, v in terms.items():
+        w = weights[k]
+        part = v if w == 1.0 else w * v
+        total = part if total is None else total + part
+    if total is None:
+        raise ValueError("loss_terms returned no terms")
+    return total
 
 
 def split_holdout(n: int, share: float, generator: torch.Generator
