@@ -38,6 +38,8 @@ BAD_OPTIONS = [   # (the option, a bad value, the RunConfig field)
     ("--late-alpha", "-1", "late_alpha"), ("--decay-from", "-1", "decay_from"),
     ("--dtw-rounds", "-1", "dtw_rounds"), ("--dtw-band", "-1", "dtw_band"),
     ("--dtw-min-gain", "1", "dtw_min_gain"), ("--dtw-min-gain", "-0.1", "dtw_min_gain"),
+    ("--embedding-holdout", "1", "embedding_holdout"),
+    ("--embedding-holdout", "-0.5", "embedding_holdout"),
     ("--embedding-epochs", "0", "embedding_epochs"),
     ("--embedding-members", "0", "embedding_members"),
     ("--velocity-weight", "0", "velocity_weight"), ("--velocity-weight", "1.5", "velocity_weight"),
@@ -68,7 +70,8 @@ def test_a_bad_option_is_one_error_line_and_exit_2(flag, value, field, capsys) -
 def test_run_config_refuses_the_same_values(flag, value, field) -> None:
     text = {"nan": "nan", "inf": "inf"}.get(value, value)
     typed = {"out": Path, "cache": Path, "alpha": float, "late_alpha": float,
-             "dtw_min_gain": float, "velocity_weight": float}.get(field, int)(text)
+             "dtw_min_gain": float, "velocity_weight": float,
+             "embedding_holdout": float}.get(field, int)(text)
     with pytest.raises(ValueError, match=field):
         RunConfig(**{field: typed})
 

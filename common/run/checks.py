@@ -58,6 +58,12 @@ def in_range(low: float, high: float) -> Check:
     return check
 
 
+def fraction(value: Any, name: str) -> None:
+    """A finite number in [0, 1)."""
+    if value is not None and not 0.0 <= _number(value, name) < 1.0:
+        raise ValueError(f"{name} must be in [0, 1), got {value!r}")
+
+
 def rule(fn: Callable[[Any], None]) -> Check:
     """A check from a function of the value alone that raises ValueError (the maths' own)."""
     def check(value: Any, name: str) -> None:

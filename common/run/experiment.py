@@ -22,7 +22,7 @@ from common.embedding.registry import (
 from common.embedding.registry import METHODS as EMBEDDING_METHODS
 from common.envs import PAIRS, ROBOTS, Env, make_env
 from common.names import check_new_name
-from common.run.checks import at_least, positive, rule, writable_dir
+from common.run.checks import at_least, fraction, positive, rule, writable_dir
 from common.run.options import Options, add_options, check_fields, option
 from common.run.plugins import PLUGINS_HELP, add_plugin_args, load_plugins, plugins_in_argv
 from common.trajopt.algorithm import ILQGConfig, check_keep_solved_from
@@ -200,6 +200,10 @@ class RunConfig:
         "docs/results/dtw-min-gain).", metavar="G", check=rule(check_min_gain))
     embedding_epochs: int = option(200, "training epochs of the learned embedding (ifs, "
                                    "direct).", metavar="N", check=at_least(1))
+    embedding_holdout: float = option(
+        0.0, "share, in [0, 1), of ifs's training pairs held out (seeded) to stop its training "
+        "early once their loss stops falling (0: off, every epoch runs).", metavar="H",
+        check=fraction)
     embedding_members: int | None = option(
         None, "fits of the method (seeds seed + 1000·k) whose mean transfer cost guides the "
         "target, an ensemble.", metavar="K", default_text=lambda: _per_experiment(
@@ -303,7 +307,7 @@ SIZE_OPTIONS = ("skill_iterations", "samples", "T", "dtw_rounds", "embedding_epo
 TARGET_OPTIONS = ("alpha", "late_alpha", "decay_from", "transfer_scale", "keep_solved_from")
 """The target's options (the transfer weight's schedule and the optimiser), shared likewise."""
 EMBEDDING_OPTIONS = ("dtw_band", "dtw_min_gain", "embedding_members", "velocity_weight",
-                     "cca_dim")
+                     "cca_dim", "embedding_holdout")
 """The embedding's options, shared likewise."""
 RUN_GROUPS = (("what to run", ("experiment", "method", "alignment", "proxies", "seed",
                                "iterations")),

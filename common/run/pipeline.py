@@ -113,12 +113,14 @@ def change_embedding_config(change: EmbeddingChange) -> None:
 
 
 def embedding_config(cfg: RunConfig) -> EmbeddingConfig:
-    """Method settings of this run: epochs from the options, the number of ensemble members,
-    the velocities' weight in the input, the canonical directions CCA and KCCA keep (then any
-    study's :func:`change_embedding_config`). DTW's rounds are :func:`learn_embedding`'s, for
-    every method alike, so each fit trains on the pairs it is given."""
+    """Method settings of this run: epochs and ifs's early stop from the options, the number of
+    ensemble members, the velocities' weight in the input, the canonical directions CCA and KCCA
+    keep (then any study's :func:`change_embedding_config`). DTW's rounds are
+    :func:`learn_embedding`'s, for every method alike, so each fit trains on the pairs it is
+    given."""
     base = EmbeddingConfig()
-    config = replace(base, ifs=IFSConfig(epochs=cfg.embedding_epochs),
+    ifs = IFSConfig(epochs=cfg.embedding_epochs, holdout=cfg.embedding_holdout)
+    config = replace(base, ifs=ifs,
                      direct=replace(base.direct, epochs=cfg.embedding_epochs),
                      cca=replace(base.cca, feature_dim=cfg.canonical_directions),
                      kcca=replace(base.kcca, feature_dim=cfg.canonical_directions),

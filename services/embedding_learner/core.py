@@ -60,6 +60,7 @@ def fit_tag(cfg: RunConfig) -> str:
     velocities = "" if cfg.velocities == 1 else f"-v{cfg.velocities:g}"
     k = cfg.canonical_directions
     directions = "" if k is None else f"-c{k}"
+    directions += "" if cfg.embedding_holdout == 0 else f"-h{cfg.embedding_holdout:g}"
     return (f"{cfg.method}-{cfg.alignment}-e{cfg.embedding_epochs}-r{cfg.dtw_rounds}{band}"
             f"{members}{velocities}{directions}-s{cfg.seed}-{'+'.join(cfg.proxy_tasks)}")
 
