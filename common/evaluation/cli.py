@@ -69,15 +69,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def sweep_from_args(ns: argparse.Namespace) -> SweepConfig:
     """The sweep the parsed options describe."""
-    sizes = {name: getattr(ns, name) for name in SIZE_OPTIONS}
-    base = RunConfig(experiment=ns.experiment, iterations=ns.iterations, alpha=ns.alpha,
-                     late_alpha=ns.late_alpha, decay_from=ns.decay_from,
-                     transfer_scale=ns.transfer_scale, dtw_band=ns.dtw_band,
-                     dtw_min_gain=ns.dtw_min_gain,
-                     embedding_members=ns.embedding_members,
-                     velocity_weight=ns.velocity_weight, cca_dim=ns.cca_dim,
-                     keep_solved_from=ns.keep_solved_from,
-                     plugins=tuple(ns.plugins), cache=ns.cache, **sizes)
+    shared = {name: getattr(ns, name)
+              for name in (*SIZE_OPTIONS, *TARGET_OPTIONS, *EMBEDDING_OPTIONS)}
+    base = RunConfig(experiment=ns.experiment, iterations=ns.iterations,
+                     plugins=tuple(ns.plugins), cache=ns.cache, **shared)
     out = ns.out or Path("docs/results") / ns.experiment
     return SweepConfig(ns.experiment, tuple(ns.methods), tuple(ns.alignments), ns.ablation,
                        tuple(ns.seeds), out, base)

@@ -55,6 +55,8 @@ def config_record(cfg: RunConfig) -> dict:
     record["cca_dim"] = cfg.canonical_directions
     if cfg.keep_solved_from is None:  # an option that is off keeps the record it had before it
         record.pop("keep_solved_from")
+    if cfg.embedding_holdout == 0:  # likewise
+        record.pop("embedding_holdout")
     plugins = record.pop("plugins")
     if plugins:  # a run without plugins keeps the record it had before they existed
         record["plugins"] = list(plugins)

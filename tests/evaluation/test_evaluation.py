@@ -235,3 +235,20 @@ def test_episodes_command_names_a_missing_plugin_and_goes_on(report, tmp_path, c
     assert episodes([str(bad), str(good)]) == 1
     captured = capsys.readouterr()
     assert "no_such_plugin_file.py" in captured.err and f"wrote {good}" in captured.out
+
+
+def test_every_shared_run_option_reaches_the_sweeps_runs(tmp_path):
+    """The sweep's command line takes the run options of every shared group; each one given
+    must reach the runs' configuration (a field left out of the base would be silently
+    ignored: it once was, for a new option)."""
+    from common.evaluation.cli import parse_args, sweep_from_args
+
+    given = {"alpha": ("2.5", 2.5), "keep_solved_from": ("4", 4), "dtw_min_gain": ("0.2", 0.2),
+             "embedding_holdout": ("0.1", 0.1), "velocity_weight": ("0.5", 0.5),
+             "embedding_epochs": ("7", 7), "cca_dim": ("3", 3), "embedding_members": ("2", 2)}
+    argv = ["--experiment", "button", "--out", str(tmp_path)]
+    for name, (text, _) in given.items():
+        argv += [f"--{name.replace('_', '-')}", text]
+    base = sweep_from_args(parse_args(argv)).base
+    for name, (_, value) in given.items():
+        assert getattr(base, name) == value, name
