@@ -33,6 +33,7 @@ from common.embedding import (
 )
 from common.envs import make_env
 from common.envs.env import Env
+from common.run.embedding_cache import cached_fit, data_digest
 from common.run.experiment import RunConfig
 from common.run.results import RunResults
 from common.run.skills import Skill, SkillSpec, learn_skill
@@ -134,18 +135,26 @@ def learn_embedding(cfg: RunConfig, data: ProxyData, say: Say = _quiet) -> FitRe
     """Fit the run's method on the proxy data's time pairs and, with DTW alignment, go on with
     the EM that every method shares (:func:`~common.embedding.fit_embedding_em`: re-pair in the
     whole embedding's feature space, refit from scratch; docs/results/dtw-refit compares it on
-    pull's tuning seeds with the EM inside ifs's fit that came before it, removed since)."""
+    pull's tuning seeds with the EM inside ifs's fit that came before it, removed since).
+
+    A fit of the same data, settings and code is loaded from the run's cache instead
+    (:mod:`common.run.embedding_cache`)."""
     method = "none" if cfg.method == "shaped" else cfg.method
     rounds = cfg.dtw_rounds if cfg.alignment == "dtw" and method != "none" else 0
-    fit = fit_embedding_em(method, data, time_pairing(data, cfg.proxy_tasks),
-                           embedding_config(cfg), cfg.seed, rounds, cfg.dtw_band,
-                           cfg.dtw_min_gain)
+    config = embedding_config(cfg)
+    parts = {"method": method, "config": repr(config), "seed": cfg.seed, "rounds": rounds,
+             "dtw_band": cfg.dtw_band, "dtw_min_gain": cfg.dtw_min_gain,
+             "proxies": list(cfg.proxy_tasks), "data": data_digest(data)}
+    fit, loaded = cached_fit(cfg.cache, parts, cfg.plugins, lambda: fit_embedding_em(
+        method, data, time_pairing(data, cfg.proxy_tasks), config, cfg.seed, rounds,
+        cfg.dtw_band, cfg.dtw_min_gain))
     members = f", {cfg.members} members" if cfg.members > 1 and method != "none" else ""
     taken = fit.pairing.version
     repairs = (f", {taken} re-pairing{'s' * (taken != 1)} taken, mean step offset "
                f"{mean_step_offset(fit.pairing):.2f}" if cfg.alignment == "dtw" else "")
-    say(f"embedding {method} ({cfg.alignment}{members}) fitted on {fit.pairing.n_pairs} pairs"
-        f"{repairs}")
+    how = "loaded from the cache (fitted" if loaded else "fitted"
+    say(f"embedding {method} ({cfg.alignment}{members}) {how} on {fit.pairing.n_pairs} pairs"
+        f"{repairs}{')' * loaded}")
     return fit
 
 
