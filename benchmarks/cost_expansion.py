@@ -7,7 +7,7 @@ one embedding (n = 60 features) and an ensemble of three (n = 180).
 
 Prints, per feature size, the median seconds of each form, their ratio, the largest relative
 difference of the two Hessians, and the median seconds of the whole expansion of one
-condition's transfer cost (autograd Jacobian included) through a random MLP ensemble.
+condition's transfer cost (the maps' exact Jacobians included) through a random MLP ensemble.
 """
 
 from __future__ import annotations

@@ -15,11 +15,14 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import cProfile
 import json
+import pstats
 import resource
 import statistics
 import time
 from dataclasses import replace
+from pathlib import Path
 
 from _baseline import REFERENCE, ROOT, baseline_tree, run_json
 
@@ -33,7 +36,7 @@ def peak_rss_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def measure(fill: int, runs: int, max_points: int | None) -> dict:
+def measure(fill: int, runs: int, max_points: int | None, profile: str | None = None) -> dict:
     """Fill the buffer, time ``runs`` iterations; medians and sizes as a dict. Uses only the
     API that the reference commit has too (it runs there in a child)."""
     env = make_env("arm4", "button", T=100)
@@ -47,7 +50,15 @@ def measure(fill: int, runs: int, max_points: int | None) -> dict:
     for _ in range(fill):
         opt.iterate(costs)
     fill_s = time.perf_counter() - t0
+    prof = cProfile.Profile() if profile else None
+    if prof is not None:
+        prof.enable()
     logs = [opt.iterate(costs) for _ in range(runs)]
+    if prof is not None:
+        prof.disable()
+        with open(profile, "w") as f:
+            f.write(f"cProfile of {runs} iterations of arm4 button after {fill} (tottime)\n")
+            pstats.Stats(prof, stream=f).sort_stats("tottime").print_stats(25)
     out = {name: statistics.median(getattr(log, name) for log in logs)
            for name in ("sample_s", "cost_s", "fit_s", "lqr_s", "seconds")}
     out.update(update_s=statistics.median(log.fit_s + log.lqr_s for log in logs),
@@ -76,16 +87,19 @@ def main() -> None:
     p.add_argument("--no-baseline", action="store_true", help="time this tree only")
     p.add_argument("--rounds", type=int, default=1,
                    help="alternate the two trees this many times; the best round of each counts")
+    p.add_argument("--profile", metavar="TXT", default=None,
+                   help="also write a cProfile table of this tree's timed iterations to TXT")
     p.add_argument("--json", action="store_true", help="print this tree's figures as JSON")
     args = p.parse_args()
     if args.json:
-        print(json.dumps(measure(args.fill, args.runs, args.max_points)))
+        print(json.dumps(measure(args.fill, args.runs, args.max_points, args.profile)))
         return
     argv = [__file__, "--json", "--fill", str(args.fill), "--runs", str(args.runs)]
     argv += [] if args.max_points is None else ["--max-points", str(args.max_points)]
+    profile = [] if args.profile is None else ["--profile", str(Path(args.profile).resolve())]
     with contextlib.ExitStack() as stack:
         tree = None if args.no_baseline else stack.enter_context(baseline_tree(args.baseline))
-        rounds = [(run_json(ROOT, argv), None if tree is None else run_json(tree, argv))
+        rounds = [(run_json(ROOT, argv + profile), None if tree is None else run_json(tree, argv))
                   for _ in range(args.rounds)]
     new = min((r[0] for r in rounds), key=lambda m: m["seconds"])
     print(f"arm4 button: dX={new['dX']} dU={new['dU']} T={new['T']}, {new['conditions']} "
