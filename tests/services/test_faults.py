@@ -81,9 +81,12 @@ def test_run_local_heals_each_kill_and_ends_as_undisturbed(run_cfg) -> None:
     down: issue 37's lost put) and again while the target is down; the learner while the target
     is down and again as soon as its restart is up; the target at its first iteration and again
     at the first iteration its restart makes. Kill points follow the processes' own logs (the
-    tiny run's iterations take 0.1 s, and run_local's progress lines lag them). The run ends as
-    the undisturbed one does."""
-    cfg = replace(run_cfg, iterations=10)
+    tiny run's iterations take a few hundredths of a second, and run_local's progress lines lag
+    them). The run ends as the undisturbed one does."""
+    # enough iterations that the restart is still mid-run when its first one is seen: the tiny
+    # run's iterations take a few hundredths of a second
+    n = 40
+    cfg = replace(run_cfg, iterations=n)
     logs = cfg.out / "logs"
     target_log, learner_log = "*/target-agent.log", "*/embedding-learner.log"
     with Launcher(["run_local.py", *run_config_argv(cfg)]) as run:
@@ -103,7 +106,7 @@ def test_run_local_heals_each_kill_and_ends_as_undisturbed(run_cfg) -> None:
         kill("source-agent", 2)
         _wait_in_file(logs, learner_log, "48 in all")
         kill("router", 1)
-        _wait_in_file(logs, target_log, "target-agent iteration 1/10")
+        _wait_in_file(logs, target_log, f"target-agent iteration 1/{n}")
         mark = len(_log_text(logs, target_log))
         run.kill_child("target-agent")
         kill("router", 2)
@@ -112,7 +115,10 @@ def test_run_local_heals_each_kill_and_ends_as_undisturbed(run_cfg) -> None:
         kill("embedding-learner", 2)
         run.wait_count("restarted target-agent pid", 1)
         _wait_in_file(logs, target_log, "target-agent resumed at iteration", after=mark)
-        next_line(target_log, "target-agent iteration ")
+        # the restart's first iteration: read from the "resumed" line on, not from now (its
+        # iterations are fast enough to be written before a mark taken now)
+        resumed = _log_text(logs, target_log).index("target-agent resumed at iteration", mark)
+        _wait_in_file(logs, target_log, "target-agent iteration ", after=resumed)
         kill("target-agent", 2)
         run.wait_for("done:")
         assert run.wait(30) == 0, run.transcript()
@@ -122,7 +128,7 @@ def test_run_local_heals_each_kill_and_ends_as_undisturbed(run_cfg) -> None:
         assert text.count(f"{name} exited with -9") == 2, text
     assert _log_text(logs, "*/target-agent.log").count("target-agent resumed at iteration") == 2
     got = load_results(cfg.out / "results.json")
-    assert len(got.success_rate) == 10 and len(got.extra["cost"]) == 10
+    assert len(got.success_rate) == n and len(got.extra["cost"]) == n
     [data] = list((cfg.out / "learner").iterdir())
     stored = sorted(p.name for p in (data / "proxy").glob("*.msgpack"))
     assert len(stored) == 48 == len(set(stored))  # each trajectory once
