@@ -233,11 +233,8 @@ def kl_constrained_update(
     target_kl: float,
     search: EtaSearch = EtaSearch(),
 ) -> LQRResult:
-    """Search ``η`` (from the last one) until ``KL(p_new ‖ p_prev)`` lies within ``tol`` of
-    ``target_kl``: KL falls about as ``η^−1.15`` near the target on the arm fits, so until the
-    target is bracketed each step goes where that power law (or the slope measured on this side)
-    meets it, at most ×100 away; then the secant of ``log KL`` against ``log η``, kept inside the
-    bracket.
+    """Search ``η`` (from the last one: ×10 steps until the target is bracketed, then geometric
+    bisection) until ``KL(p_new ‖ p_prev)`` lies within ``tol`` of ``target_kl``.
 
     Returns the accepted update, or when the tries run out the closest one whose KL is below the
     target (else the last). With the bound slack even at ``min_eta``, that update is returned.
@@ -245,22 +242,24 @@ def kl_constrained_update(
     no positive-definite ``Q_uu``) caps the bracket: the search goes on below it. When no ``η``
     works at all, the update is a zero step: the previous policy, KL 0, ``kept`` set (NaNs in
     the dynamics or the cost still raise :class:`TrajOptError`).
+
+    A search that met the same tolerance in half the tries (a power law of KL in ``η``, then
+    the secant) learned button's transfer worse on 15 tuning seeds (docs/results/eta-search):
+    the tolerance does not make all accepted ``η`` alike.
     """
     update = _Update(cost, dyn, prev)
     lo, hi = search.min_eta, search.max_eta
-    lo_kl = hi_kl = None  # the KL measured at lo / hi (None: lo / hi is no measured η)
-    lo_seen = hi_seen = False  # whether lo / hi are usable ηs (a cap from a failure is not)
+    lo_seen = hi_seen = False  # whether lo / hi are measured ηs or just the bracket's ends
     eta = float(np.clip(eta, lo, hi))
     best, result = None, None
-    over = under = None  # the last (η, KL) measured with KL above / below the target
     for tries in range(1, search.max_tries + 1):
         try:
             policy, eta_used = update.backward(eta, search.del0, search.max_eta)
         except IllConditionedError:
             if not lo_seen:  # no η at all has worked (the pass itself raised η up to the cap)
                 return LQRResult(prev, eta, 0.0, target_kl, tries, kept=True)
-            hi, hi_seen, hi_kl = eta, True, None
-            eta = _next_eta(lo, hi, lo_kl, hi_kl, target_kl)
+            hi, hi_seen = eta, True
+            eta = np.sqrt(lo * hi)
             continue
         mu, sigma = forward(policy, dyn)
         kl = kl_divergence(mu, sigma, policy, prev)
@@ -268,62 +267,20 @@ def kl_constrained_update(
         if abs(kl - target_kl) < search.tol * target_kl:
             return result
         if eta_used > eta:  # smaller ηs have no positive-definite solution
-            lo, lo_seen, lo_kl = eta_used, True, kl
+            lo, lo_seen = eta_used, True
         if kl < target_kl:
             if best is None or kl > best.kl:
                 best = result
             if eta_used <= lo:  # the bound is slack at the smallest usable η
                 return result
-            hi, hi_seen, hi_kl = eta_used, True, kl
-            eta = (_next_eta(lo, hi, lo_kl, hi_kl, target_kl) if lo_seen
-                   else max(_step_out(eta_used, kl, under, target_kl), lo))
-            under = (eta_used, kl)
+            hi, hi_seen = eta_used, True
+            eta = np.sqrt(lo * hi) if lo_seen else max(0.1 * hi, lo)
         else:
             if eta_used >= hi:
                 break
-            lo, lo_seen, lo_kl = eta_used, True, kl
-            eta = (_next_eta(lo, hi, lo_kl, hi_kl, target_kl) if hi_seen
-                   else min(_step_out(eta_used, kl, over, target_kl), hi))
-            over = (eta_used, kl)
+            lo, lo_seen = eta_used, True
+            eta = np.sqrt(lo * hi) if hi_seen else min(10.0 * lo, hi)
     return best if best is not None else result
-
-
-def _step_out(eta: float, kl: float, before: tuple[float, float] | None,
-              target_kl: float) -> float:
-    """The next ``η`` from ``(η, KL)`` while the target is not bracketed: where ``KL ∝ η^s``
-    meets the target, ``s`` the slope from ``before`` (the last point on the same side) if that
-    is a falling one, else −1.15 and, after a flat one, at least twice as far (in ``log η``) as
-    the step from ``before`` (a KL that flattens out cannot stall the search); at most ×100."""
-    if not np.isfinite(kl):  # as the plain search: up by ×10
-        return 10.0 * eta
-    if kl <= 0:  # no KL at all: η is far too large
-        return 0.01 * eta
-    slope, least = -1.15, 0.0
-    if before is not None and before[0] != eta:
-        measured = np.log(kl / before[1]) / np.log(eta / before[0]) if before[1] > 0 else 0.0
-        if -5.0 <= measured <= -0.2:
-            slope = measured
-        else:  # flat (or rising): the power law says little, so widen the step
-            least = 2.0 * abs(np.log(eta / before[0]))
-    step = (np.log(target_kl) - np.log(kl)) / slope
-    step = np.sign(step) * min(max(abs(step), least), np.log(100.0))
-    return float(eta * np.exp(step))
-
-
-def _next_eta(lo: float, hi: float, lo_kl: float | None, hi_kl: float | None,
-              target_kl: float) -> float:
-    """The next ``η`` inside the bracket ``(lo, hi)``: where the line through
-    ``(log lo, log KL(lo))`` and ``(log hi, log KL(hi))`` meets ``log target`` (the KL falls
-    about as a power of ``η``), kept at least a tenth of the bracket's width (in ``log η``)
-    from either end so that the bracket keeps shrinking; the geometric mean when a KL is
-    unknown or not positive."""
-    a, b = np.log(lo), np.log(hi)
-    if lo_kl is None or hi_kl is None or not (lo_kl > hi_kl > 0):
-        return float(np.exp(0.5 * (a + b)))
-    ka, kb = np.log(lo_kl), np.log(hi_kl)
-    x = a + (ka - np.log(target_kl)) * (b - a) / (ka - kb)
-    margin = 0.1 * (b - a)
-    return float(np.exp(np.clip(x, a + margin, b - margin)))
 
 
 def adapt_step_mult(

@@ -1,7 +1,7 @@
 """The fast LQR update against the plain one (tests/trajopt/lqr_reference.py): the homogeneous
 Riccati sweep equals the step-by-step sweep to round-off and fails at the same step, the
-closed-loop forward pass and the matmul KL equal the plain ones, and the secant η search meets
-the plain search's contract in fewer tries."""
+closed-loop forward pass and the matmul KL equal the plain ones, and the η search takes the
+plain search's steps."""
 
 import numpy as np
 import pytest
@@ -77,29 +77,22 @@ def test_forward_and_kl_equal_the_plain_ones(seed):
         ref.kl_divergence(mu0, s0, new, old), rel=1e-10)
 
 
-def test_secant_search_meets_the_contract_in_fewer_tries():
+def test_the_search_takes_the_plain_searchs_steps():
     T, dX, dU = 12, 4, 2
-    tries_old = tries_new = 0
     for seed in range(8):
         p = random_problem(T, dX, dU, seed=seed)
         prev, dyn = unit_policy(T, dX, dU, seed=seed), p.dynamics()
         for target in (0.02 * T, 0.3 * T, 3.0 * T):
             old = ref.kl_constrained_update(p.cost(), dyn, prev, 1.0, target)
             new = kl_constrained_update(p.cost(), dyn, prev, 1.0, target)
-            assert abs(old.kl - target) < 0.1 * target
             assert abs(new.kl - target) < 0.1 * target
-            tries_old, tries_new = tries_old + old.tries, tries_new + new.tries
-            # the accepted η gives the KL reported, by the plain path too
-            pol, eta = ref.backward(p.cost(), dyn, prev, new.eta)
-            assert eta == new.eta
-            plain_kl = ref.kl_divergence(*ref.forward(pol, dyn), pol, prev)
-            assert plain_kl == pytest.approx(new.kl, rel=1e-8)
-    assert tries_new < 0.85 * tries_old
+            assert new.tries == old.tries and new.eta == pytest.approx(old.eta, rel=1e-9)
+            assert new.kl == pytest.approx(old.kl, rel=1e-8)
 
 
-def test_search_does_not_stall_where_the_kl_flattens_out():
+def test_a_slack_bound_ends_at_min_eta():
     # KL(η) levels off toward small η at the plain LQR solution's KL; a target just above that
-    # level is slack everywhere: the search must still walk down to min_eta in few tries.
+    # level is slack everywhere: the search walks down to min_eta, as the plain one does.
     T, dX, dU = 12, 4, 2
     p = random_problem(T, dX, dU, seed=2)
     prev, dyn = unit_policy(T, dX, dU, seed=2), p.dynamics()
@@ -109,7 +102,7 @@ def test_search_does_not_stall_where_the_kl_flattens_out():
     old = ref.kl_constrained_update(p.cost(), dyn, prev, 1.0, target)
     new = kl_constrained_update(p.cost(), dyn, prev, 1.0, target)
     assert new.eta == old.eta == EtaSearch().min_eta
-    assert new.kl < target and new.tries <= old.tries + 3
+    assert new.kl < target and new.tries == old.tries
 
 
 def test_fast_riccati_singular_last_step():
