@@ -34,8 +34,7 @@ from typing import IO
 from common.bus import AliveEvent, Bus, ZenohSettings, wire
 from common.run.experiment import RunConfig, run_config_argv
 from common.run.threads import child_env
-from common.run.views.animation import GIF_FILE
-from common.run.views.tracking import TRACKING_FILE
+from common.run.views.files import GIF_FILE, TRACKING_FILE
 from services import secure as sec
 from services.supervisor import EXIT_DONE, EXIT_FAILED, RestartPolicy, Watchdog
 

@@ -19,7 +19,7 @@ from common.run.views.animation import (
     replay_tiles,
     save_final_outputs,
 )
-from common.run.views.tracking import TRACKING_FILE
+from common.run.views.files import TRACKING_FILE
 from common.trajopt.algorithm import initial_policy
 from common.trajopt.io import load_policies
 

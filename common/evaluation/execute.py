@@ -28,7 +28,7 @@ from common.run.plugins import load_plugins, plugins_digest
 from common.run.results import RunResults, load_results
 from common.run.versions import RESULT_PACKAGES, package_versions
 from common.run.views.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
-from common.run.views.tracking import TRACKING_FILE
+from common.run.views.files import TRACKING_FILE
 
 Say = Callable[[str], None]
 CONFIG_FILE, RESULTS_FILE, ERROR_FILE = "config.json", "results.json", "error.txt"

@@ -205,7 +205,7 @@ def test_episodes_command_renders_a_sweep_runs_gif(report, tmp_path, capsys):
 
     from common.evaluation.episodes import main as episodes
     from common.run.views.animation import BORDER, GIF_FILE, TILE
-    from common.run.views.tracking import TRACKING_FILE
+    from common.run.views.files import TRACKING_FILE
 
     out, args = report
     run = tmp_path / "ifs-time-seed0"

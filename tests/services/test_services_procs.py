@@ -19,7 +19,7 @@ from common.embedding.store import EMBEDDING_FILE, load_embedding
 from common.run.inproc import run_inproc
 from common.run.results import load_results
 from common.run.views.animation import GIF_FILE, POLICIES_FILE, final_outputs_hook
-from common.run.views.tracking import TRACKING_FILE
+from common.run.views.files import TRACKING_FILE
 from common.trajopt.io import load_policies
 from services.embedding_learner.core import LearnerCore
 from services.launcher import run_config_argv

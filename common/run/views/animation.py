@@ -25,12 +25,12 @@ from common.envs.env import Env
 from common.run.experiment import RunConfig
 from common.run.pipeline import skill_spec
 from common.run.skills import Skill, cached_skill
-from common.run.views.tracking import TRACKING_FILE, save_tracking_plot
+from common.run.views.files import GIF_FILE, POLICIES_FILE, TRACKING_FILE
+from common.run.views.tracking import save_tracking_plot
 from common.trajopt.algorithm import ILQG, IterationLog, initial_policy
 from common.trajopt.io import save_policies
 from common.trajopt.policy import LinearGaussianPolicy
 
-POLICIES_FILE, GIF_FILE = "policies.npz", "episodes.gif"
 log = logging.getLogger("common.run.views")
 TILE = 128          # pixels per side of one condition's tile
 BORDER = 3          # pixels of the success/no-success frame around a tile

@@ -22,8 +22,6 @@ from common.run.results import pyplot, save_figure
 from common.run.skills import Skill
 from common.trajopt.policy import LinearGaussianPolicy
 
-TRACKING_FILE = "tracking.png"
-
 
 def feature_distances(emb: Embedding, fbar: np.ndarray, env: Env, condition: int,
                       policy: LinearGaussianPolicy, seed: int) -> tuple[np.ndarray, bool]:
