@@ -126,7 +126,12 @@ def test_run_local_heals_each_kill_and_ends_as_undisturbed(run_cfg) -> None:
     for name in ("source-agent", "router", "embedding-learner", "target-agent"):
         assert text.count(f"restarted {name} pid") == 2, text
         assert text.count(f"{name} exited with -9") == 2, text
-    assert _log_text(logs, "*/target-agent.log").count("target-agent resumed at iteration") == 2
+    # each restart resumed from the checkpoint: the first mid-run; the second mid-run too, or
+    # (on a fast machine the kill can land after the last iteration) from a complete checkpoint
+    resumed = _log_text(logs, "*/target-agent.log")
+    assert resumed.count("target-agent resumed at iteration") >= 1
+    assert (resumed.count("target-agent resumed at iteration")
+            + resumed.count("target-agent resumed after its last iteration")) == 2
     got = load_results(cfg.out / "results.json")
     assert len(got.success_rate) == n and len(got.extra["cost"]) == n
     [data] = list((cfg.out / "learner").iterdir())
