@@ -158,7 +158,7 @@ class JacobianResidual:
     index: slice | Sequence[int] | None = None
 
     def __call__(self, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
-        cols = np.arange(traj.dX)[slice(None) if self.index is None else self.index]
+        cols = _columns(traj, self.index)
         y, J_sub = self.fn(traj.X[:, cols])
         return _scattered(traj, cols, y - self.target, J_sub)
 
@@ -182,9 +182,14 @@ class TorchResidual:
         import torch
 
         x = torch.as_tensor(traj.X, dtype=torch.float64)
-        cols = np.arange(traj.dX)[slice(None) if self.index is None else self.index]
+        cols = _columns(traj, self.index)
         y, J_sub = batched_jacobian(self.fn, x[:, cols])
         return _scattered(traj, cols, y - self.target, J_sub)
+
+
+def _columns(traj: Trajectory, index: slice | Sequence[int] | None) -> np.ndarray:
+    """The state columns ``index`` picks (all of them for ``None``)."""
+    return np.arange(traj.dX)[slice(None) if index is None else index]
 
 
 def _scattered(traj: Trajectory, cols: np.ndarray, d: np.ndarray, J_sub: np.ndarray

@@ -10,8 +10,9 @@ the KL they imply, and :func:`kl_constrained_update` searches ``η`` until the K
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -20,6 +21,7 @@ from common.trajectory import Trajectory
 from common.trajopt.dynamics import LinearDynamics
 from common.trajopt.policy import LinearGaussianPolicy
 from common.trajopt.riccati import (
+    Gains,
     NotPositiveDefiniteError,
     backward_homogeneous,
     homogeneous_cost,
@@ -99,16 +101,29 @@ class _Update:
         self, eta: float, del0: float, max_eta: float
     ) -> tuple[LinearGaussianPolicy, float]:
         """:func:`backward` on the shared parts (the pass with ``C̃/η + M̃``)."""
-        eta0, delta = eta, del0
-        while True:
-            try:
-                g = backward_homogeneous(self.Ch / eta + self.Mh, self.Fh)
-                return LinearGaussianPolicy.from_precision(g.K, g.k, g.inv_pol_covar), eta
-            except NotPositiveDefiniteError:
-                eta = eta0 + delta
-                delta *= 2
-                if eta >= max_eta:
-                    _raise_hopeless(self.cost, self.dyn, max_eta)
+        return raising_eta(lambda e: backward_homogeneous(self.Ch / e + self.Mh, self.Fh),
+                           eta, del0, max_eta, self.cost, self.dyn)
+
+    def kl(self, policy: LinearGaussianPolicy) -> float:
+        """The KL of ``policy`` from the previous one under the fitted dynamics."""
+        return kl_divergence(*forward(policy, self.dyn), policy, self.prev)
+
+
+def raising_eta(solve: Callable[[float], Gains], eta: float, del0: float, max_eta: float,
+                cost: QuadraticCost, dyn: LinearDynamics) -> tuple[LinearGaussianPolicy, float]:
+    """``solve(η)`` as a policy, ``η`` raised (``η0 + δ``, ``δ`` doubling from ``del0``) while
+    ``Q_uu`` is not positive definite; at ``η ≥ max_eta`` :class:`TrajOptError` (what the
+    backward pass of any implementation shares)."""
+    eta0, delta = eta, del0
+    while True:
+        try:
+            g = solve(eta)
+            return LinearGaussianPolicy.from_precision(g.K, g.k, g.inv_pol_covar), eta
+        except NotPositiveDefiniteError:
+            eta = eta0 + delta
+            delta *= 2
+            if eta >= max_eta:
+                _raise_hopeless(cost, dyn, max_eta)
 
 
 def backward(
@@ -247,22 +262,38 @@ def kl_constrained_update(
     the secant) learned button's transfer worse on 15 tuning seeds (docs/results/eta-search):
     the tolerance does not make all accepted ``η`` alike.
     """
-    update = _Update(cost, dyn, prev)
+    return search_eta(_Update(cost, dyn, prev), prev, eta, target_kl, search)
+
+
+class Passes(Protocol):
+    """What the η search needs of one update: a backward pass for an ``η`` (the policy and the
+    ``η`` used, raising :class:`IllConditionedError` when none up to the cap works) and the KL
+    of a policy from the previous one."""
+
+    def backward(self, eta: float, del0: float, max_eta: float
+                 ) -> tuple[LinearGaussianPolicy, float]: ...
+
+    def kl(self, policy: LinearGaussianPolicy) -> float: ...
+
+
+def search_eta(passes: Passes, prev: LinearGaussianPolicy, eta: float, target_kl: float,
+               search: EtaSearch = EtaSearch()) -> LQRResult:
+    """The search of :func:`kl_constrained_update` on any implementation of its passes (the
+    plain step-by-step ones are the tests' oracle)."""
     lo, hi = search.min_eta, search.max_eta
     lo_seen = hi_seen = False  # whether lo / hi are measured ηs or just the bracket's ends
     eta = float(np.clip(eta, lo, hi))
     best, result = None, None
     for tries in range(1, search.max_tries + 1):
         try:
-            policy, eta_used = update.backward(eta, search.del0, search.max_eta)
+            policy, eta_used = passes.backward(eta, search.del0, search.max_eta)
         except IllConditionedError:
             if not lo_seen:  # no η at all has worked (the pass itself raised η up to the cap)
                 return LQRResult(prev, eta, 0.0, target_kl, tries, kept=True)
             hi, hi_seen = eta, True
             eta = np.sqrt(lo * hi)
             continue
-        mu, sigma = forward(policy, dyn)
-        kl = kl_divergence(mu, sigma, policy, prev)
+        kl = passes.kl(policy)
         result = LQRResult(policy, eta_used, kl, target_kl, tries)
         if abs(kl - target_kl) < search.tol * target_kl:
             return result

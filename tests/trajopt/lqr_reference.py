@@ -1,6 +1,7 @@
 """The plain KL-constrained LQR update, as it was before the fast one (commit 4650ad31): the
-η search by ×10 steps and geometric bisection, each try the step-by-step Riccati sweep
-(:func:`common.trajopt.riccati.backward`), the step-by-step forward pass and the einsum KL.
+passes of each η try as they were: the step-by-step Riccati sweep
+(:func:`common.trajopt.riccati.backward`), the step-by-step forward pass and the einsum KL; the
+η search (×10 steps and geometric bisection, unchanged since) is the product's own.
 
 A test oracle, readable and slow: :mod:`common.trajopt.lqr` is tested against it
 (tests/trajopt/test_lqr_fast.py) and ``benchmarks/lqr_update.py`` times the two.
@@ -13,13 +14,12 @@ import numpy as np
 from common.trajopt.dynamics import LinearDynamics
 from common.trajopt.lqr import (
     EtaSearch,
-    IllConditionedError,
     LQRResult,
     QuadraticCost,
+    raising_eta,
+    search_eta,
 )
-from common.trajopt.lqr import _raise_hopeless as raise_hopeless
 from common.trajopt.policy import LinearGaussianPolicy
-from common.trajopt.riccati import NotPositiveDefiniteError
 from common.trajopt.riccati import backward as riccati_backward
 
 
@@ -48,17 +48,8 @@ def backward(
     If ``Q_uu`` is not positive definite, ``η`` grows (``η0 + δ``, ``δ`` doubling from ``del0``)
     and the pass restarts; at ``η ≥ max_eta`` it raises :class:`TrajOptError`.
     """
-    eta0, delta = eta, del0
-    while True:
-        C, c = augmented_cost(cost, prev, eta)
-        try:
-            g = riccati_backward(C, c, dyn.F, dyn.f)
-            return LinearGaussianPolicy.from_precision(g.K, g.k, g.inv_pol_covar), eta
-        except NotPositiveDefiniteError:
-            eta = eta0 + delta
-            delta *= 2
-            if eta >= max_eta:
-                raise_hopeless(cost, dyn, max_eta)
+    return raising_eta(lambda e: riccati_backward(*augmented_cost(cost, prev, e), dyn.F, dyn.f),
+                       eta, del0, max_eta, cost, dyn)
 
 
 
@@ -101,6 +92,20 @@ def kl_divergence(
 
 
 
+class _PlainPasses:
+    """The plain passes of one update, for :func:`common.trajopt.lqr.search_eta`."""
+
+    def __init__(self, cost: QuadraticCost, dyn: LinearDynamics, prev: LinearGaussianPolicy):
+        self.cost, self.dyn, self.prev = cost, dyn, prev
+
+    def backward(self, eta: float, del0: float, max_eta: float
+                 ) -> tuple[LinearGaussianPolicy, float]:
+        return backward(self.cost, self.dyn, self.prev, eta, del0, max_eta)
+
+    def kl(self, policy: LinearGaussianPolicy) -> float:
+        return kl_divergence(*forward(policy, self.dyn), policy, self.prev)
+
+
 def kl_constrained_update(
     cost: QuadraticCost,
     dyn: LinearDynamics,
@@ -109,47 +114,7 @@ def kl_constrained_update(
     target_kl: float,
     search: EtaSearch | None = None,
 ) -> LQRResult:
-    """Search ``η`` (from the last one: ×10 steps until the target is bracketed, then geometric
-    bisection) until ``KL(p_new ‖ p_prev)`` lies within ``tol`` of ``target_kl``.
-
-    Returns the accepted update, or when the tries run out the closest one whose KL is below the
-    target (else the last). With the bound slack even at ``min_eta``, that update is returned.
-    An ``η`` too large for the backward pass (round-off through unstable fitted dynamics leaves
-    no positive-definite ``Q_uu``) caps the bracket: the search goes on below it. When no ``η``
-    works at all, the update is a zero step: the previous policy, KL 0, ``kept`` set (NaNs in
-    the dynamics or the cost still raise :class:`TrajOptError`).
-    """
-    search = EtaSearch() if search is None else search
-    lo, hi = search.min_eta, search.max_eta
-    lo_seen = hi_seen = False  # whether lo / hi are measured ηs or just the bracket's ends
-    eta = float(np.clip(eta, lo, hi))
-    best, result = None, None
-    for tries in range(1, search.max_tries + 1):
-        try:
-            policy, eta_used = backward(cost, dyn, prev, eta, search.del0, search.max_eta)
-        except IllConditionedError:
-            if not lo_seen:  # no η at all has worked (the pass itself raised η up to the cap)
-                return LQRResult(prev, eta, 0.0, target_kl, tries, kept=True)
-            hi, hi_seen = eta, True
-            eta = np.sqrt(lo * hi)
-            continue
-        mu, sigma = forward(policy, dyn)
-        kl = kl_divergence(mu, sigma, policy, prev)
-        result = LQRResult(policy, eta_used, kl, target_kl, tries)
-        if abs(kl - target_kl) < search.tol * target_kl:
-            return result
-        if eta_used > eta:  # smaller ηs have no positive-definite solution
-            lo, lo_seen = eta_used, True
-        if kl < target_kl:
-            if best is None or kl > best.kl:
-                best = result
-            if eta_used <= lo:  # the bound is slack at the smallest usable η
-                return result
-            hi, hi_seen = eta_used, True
-            eta = np.sqrt(lo * hi) if lo_seen else max(0.1 * hi, lo)
-        else:
-            if eta_used >= hi:
-                break
-            lo, lo_seen = eta_used, True
-            eta = np.sqrt(lo * hi) if hi_seen else min(10.0 * lo, hi)
-    return best if best is not None else result
+    """The update with the plain passes and the product's η search (the search of 4650ad31:
+    ×10 steps until bracketed, then geometric bisection)."""
+    return search_eta(_PlainPasses(cost, dyn, prev), prev, eta, target_kl,
+                      EtaSearch() if search is None else search)
