@@ -33,7 +33,7 @@ from common.trajopt.lqr import (
     forward,
     kl_constrained_update,
 )
-from common.trajopt.policy import LinearGaussianPolicy, init_lqr, init_pd
+from common.trajopt.policy import LinearGaussianPolicy, init_lqr, init_pd, init_tracking
 from common.trajopt.sampling import Env, NonFiniteSampleError, check_finite, sample_condition
 
 _LOG = logging.getLogger(__name__)
@@ -207,6 +207,16 @@ def initial_policy(env: Env, condition: int, config: ILQGConfig) -> LinearGaussi
                         config.lqr_stiffness_vel)
     pos, vel = pd_indices(env)
     return init_pd(x0, env.T, pos, vel, config.init_var, config.pd_gains, config.pd_vel_gains_mult)
+
+
+def tracking_policy(env: Env, X_ref: np.ndarray, config: ILQGConfig,
+                    gain: float = 1.0) -> LinearGaussianPolicy:
+    """An initial policy that tracks the states ``X_ref`` ``[T, dX]`` with the PD
+    initialisation's gains times ``gain`` (an informed start: a reference read off the source's
+    demonstration, e.g. ``common.embedding.decode_states``)."""
+    pos, vel = pd_indices(env)
+    return init_tracking(X_ref, pos, vel, config.init_var, gain * config.pd_gains,
+                         config.pd_vel_gains_mult)
 
 
 def expand_costs(trajs: Sequence[Trajectory], cost: Cost) -> list[CostExpansion]:

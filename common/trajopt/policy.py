@@ -1,5 +1,6 @@
 """Time-varying linear-Gaussian policies ``p(u_t|x_t) = N(K_t x_t + k_t, Σ_t)`` and their
-initialisations (a PD controller toward ``x0``; an LQR on a double-integrator guess).
+initialisations (a PD controller toward ``x0`` or along a reference; an LQR on a
+double-integrator guess).
 
 Sampling noise is explicit: :func:`sample_noise` draws it from a numpy ``Generator`` that the
 caller seeds per (iteration, condition, sample), so an episode is reproducible from its seed.
@@ -126,6 +127,19 @@ def _constant_policy(K: np.ndarray, k: np.ndarray, T: int, init_var: float) -> L
                                 np.sqrt(init_var) * eye, eye / init_var)
 
 
+def _pd_gains(dX: int, pos_idx: np.ndarray, vel_idx: np.ndarray, pos_gains: float,
+              vel_gains_mult: float) -> np.ndarray:
+    """``K [dU, dX]`` of a PD controller: ``−g`` on each position, ``−g·m`` on its velocity."""
+    pos_idx, vel_idx = np.asarray(pos_idx, dtype=int), np.asarray(vel_idx, dtype=int)
+    if len(pos_idx) != len(vel_idx):
+        raise ValueError("one position and one velocity index per action")
+    dU = len(pos_idx)
+    K = np.zeros((dU, dX))
+    K[np.arange(dU), pos_idx] = -pos_gains
+    K[np.arange(dU), vel_idx] = -pos_gains * vel_gains_mult
+    return K
+
+
 def init_pd(
     x0: np.ndarray,
     T: int,
@@ -138,14 +152,27 @@ def init_pd(
     """A PD controller holding the actuated coordinates at their value in ``x0``:
     ``u = −g (x[pos] − x0[pos]) − g·m x[vel]`` with ``g = pos_gains``, ``m = vel_gains_mult``,
     and action variance ``init_var``. ``pos_idx``/``vel_idx`` name one state index per action."""
-    pos_idx, vel_idx = np.asarray(pos_idx, dtype=int), np.asarray(vel_idx, dtype=int)
-    if len(pos_idx) != len(vel_idx):
-        raise ValueError("one position and one velocity index per action")
-    dU, dX = len(pos_idx), len(x0)
-    K = np.zeros((dU, dX))
-    K[np.arange(dU), pos_idx] = -pos_gains
-    K[np.arange(dU), vel_idx] = -pos_gains * vel_gains_mult
+    K = _pd_gains(len(x0), pos_idx, vel_idx, pos_gains, vel_gains_mult)
     return _constant_policy(K, -K @ x0, T, init_var)
+
+
+def init_tracking(
+    X_ref: np.ndarray,
+    pos_idx: np.ndarray,
+    vel_idx: np.ndarray,
+    init_var: float = 1.0,
+    pos_gains: float = 10.0,
+    vel_gains_mult: float = 0.01,
+) -> LinearGaussianPolicy:
+    """A PD controller tracking the state sequence ``X_ref`` ``[T, dX]`` on the actuated
+    coordinates, ``u_t = −g (x[pos] − X_ref_t[pos]) − g·m (x[vel] − X_ref_t[vel])``, with action
+    variance ``init_var`` (:func:`init_pd` holds the constant sequence ``x0``)."""
+    X_ref = np.asarray(X_ref, dtype=float)
+    T, dX = X_ref.shape
+    K = _pd_gains(dX, pos_idx, vel_idx, pos_gains, vel_gains_mult)
+    held = _constant_policy(K, np.zeros(len(K)), T, init_var)
+    return LinearGaussianPolicy(held.K, -X_ref @ K.T, held.pol_covar, held.chol_pol_covar,
+                                held.inv_pol_covar)
 
 
 def double_integrator(dX: int, dU: int, dt: float, gains: np.ndarray | None = None) -> np.ndarray:

@@ -8,6 +8,7 @@ from common.trajopt.policy import (
     double_integrator,
     init_lqr,
     init_pd,
+    init_tracking,
     sample_noise,
 )
 
@@ -36,6 +37,23 @@ def test_pd_init_drives_to_x0():
     x = x0 + np.array([0.1, 0.0, 1.0, 0.0])
     np.testing.assert_allclose(pol.act(3, x), [-10 * 0.1 - 10 * 0.01 * 1.0, 0.0])
     np.testing.assert_allclose(pol.pol_covar[0], 2.0 * np.eye(2))
+
+
+def test_tracking_init_follows_its_reference():
+    rng = np.random.default_rng(1)
+    X_ref = rng.standard_normal((6, 5))   # [q0, q1, qd0, qd1, a task entry] per step
+    pol = init_tracking(X_ref, pos_idx=[0, 1], vel_idx=[2, 3], init_var=0.5, pos_gains=4.0,
+                        vel_gains_mult=0.1)
+    for t in range(6):   # no action on the reference, the PD law off it, the task entry ignored
+        np.testing.assert_allclose(pol.act(t, X_ref[t]), 0.0, atol=1e-12)
+        dx = np.array([0.1, -0.2, 0.5, 0.0, 9.0])
+        np.testing.assert_allclose(pol.act(t, X_ref[t] + dx), [-0.4 - 0.2, 0.8], atol=1e-12)
+    np.testing.assert_allclose(pol.pol_covar, np.broadcast_to(0.5 * np.eye(2), (6, 2, 2)))
+    x0 = X_ref[0]   # a constant reference is the PD initialisation
+    held = init_pd(x0, 6, [0, 1], [2, 3], 0.5, 4.0, 0.1)
+    tracked = init_tracking(np.tile(x0, (6, 1)), [0, 1], [2, 3], 0.5, 4.0, 0.1)
+    np.testing.assert_allclose(tracked.K, held.K)
+    np.testing.assert_allclose(tracked.k, held.k, atol=1e-12)
 
 
 def test_lqr_init_stabilises_the_double_integrator():
