@@ -40,6 +40,7 @@ _EXPORTS = {
     "alignment_report": "diagnostics",
     "canonical_method_names": "registry",
     "condition_feature_targets": "transfer",
+    "decode_states": "transfer",
     "dtw": "dtw",
     "dtw_pairing": "dtw",
     "dtw_repair": "pairing",

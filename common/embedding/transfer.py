@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from common.costs import JacobianResidual, L1L2Cost, TorchResidual
+from common.costs import JacobianResidual, L1L2Cost, TorchResidual, batched_jacobian
 from common.embedding.data import TrajKey
 from common.embedding.embedding import Embedding
 
@@ -51,3 +51,35 @@ def transfer_cost(emb: Embedding, fbar: np.ndarray, state_index: StateIndex,
     if hasattr(emb, "g_jacobian"):  # exact numpy Jacobians (every built-in method)
         return L1L2Cost(JacobianResidual(emb.g_jacobian, fbar, index), wp=weight)
     return L1L2Cost(TorchResidual(emb.g_torch, fbar, index), wp=weight)
+
+
+def g_and_jacobian(emb: Embedding, s_T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """g of target states ``[B, d_T]`` and its Jacobians ``[B, k, d_T]``: the embedding's own
+    ``g_jacobian`` where it has one, else forward-mode autograd of ``g_torch``."""
+    if hasattr(emb, "g_jacobian"):
+        return emb.g_jacobian(s_T)
+    import torch
+
+    return batched_jacobian(emb.g_torch, torch.as_tensor(s_T, dtype=torch.float64))
+
+
+def decode_states(emb: Embedding, fbar: np.ndarray, start: np.ndarray, scale: np.ndarray,
+                  iterations: int = 20, damping: float = 1e-2) -> np.ndarray:
+    """The target agent states ``[T, d_T]`` whose features follow f̄ ``[T, k]``: g read
+    backwards by Levenberg–Marquardt, step by step along the demonstration, each step from the
+    last one's state (the first from ``start`` ``[d_T]``, the target's initial agent state), so
+    the states make a path rather than jump between states of like features. Each move is
+    damped by ``damping`` in units of ``scale`` ``[d_T]`` (the states' spread): where g is flat
+    or not injective, the states stay where they were. Works for every method with a
+    differentiable g, so every transfer gets the same informed start
+    (``common.trajopt.algorithm.tracking_policy``)."""
+    fbar = np.asarray(fbar, dtype=np.float64)
+    damp = damping * np.diag(1.0 / np.asarray(scale, dtype=np.float64) ** 2)
+    s = np.asarray(start, dtype=np.float64)[None]
+    out = np.empty((len(fbar), s.shape[1]))
+    for t, goal in enumerate(fbar):
+        for _ in range(iterations):
+            y, J = g_and_jacobian(emb, s)
+            s = s - np.linalg.solve(J[0].T @ J[0] + damp, J[0].T @ (y[0] - goal))[None]
+        out[t] = s[0]
+    return out

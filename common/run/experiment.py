@@ -35,6 +35,10 @@ NO_EMBEDDING = ("none", "shaped")
 """The methods whose target uses no embedding and no source demonstration (the sparse cost
 alone; the shaped cost)."""
 TRANSFER_SCALES = ("unit", "raw")
+INIT_POLICIES = ("pd", "decoded")
+"""The target's initial policy: ``pd`` holds its initial pose (GPS's initialisation);
+``decoded`` tracks the agent states that g read backwards gives for the source's feature
+targets (:func:`common.embedding.decode_states`), for every method with a transfer term."""
 
 
 @dataclass(frozen=True)
@@ -56,7 +60,8 @@ class AlphaSchedule:
 class ExperimentSpec:
     """Which robots, which proxy skills, which test skill, the default transfer weight,
     whether the target's iLQG rejects updates that made its fitted cost worse, its KL step,
-    and by default how many fits of the embedding make the run's ensemble, how loud the
+    its initial policy (``INIT_POLICIES``) and that policy's gain factor on the robot's PD
+    gains, and by default how many fits of the embedding make the run's ensemble, how loud the
     velocities are in the embedding's input (``EmbeddingConfig.velocity_weight``) and how many
     target iterations a run takes when the command line does not say (``run_local.py``, the
     services and the sweeps alike)."""
@@ -72,6 +77,8 @@ class ExperimentSpec:
     embedding_members: int = 1
     velocity_weight: float = 1.0
     iterations: int = 10
+    init_policy: str = "pd"
+    init_gain: float = 1.0
 
 
 EXPERIMENTS = {
@@ -131,6 +138,9 @@ def register_experiment(spec: ExperimentSpec) -> None:
         raise ValueError(f"experiment {spec.name!r}: needs alpha > 0, kl_step > 0 and "
                          "embedding_members >= 1")
     check_velocity_weight(spec.velocity_weight)
+    if spec.init_policy not in INIT_POLICIES or spec.init_gain <= 0:
+        raise ValueError(f"experiment {spec.name!r}: init_policy must be one of "
+                         f"{', '.join(INIT_POLICIES)} and init_gain > 0")
     EXPERIMENTS[spec.name] = spec
 
 
@@ -225,6 +235,14 @@ class RunConfig:
         "(common.trajopt.ILQGConfig.keep_solved_from; default: off; 8 measured on pull in "
         "docs/results/pull-keep-solved: +0.05 at iteration 15 on tuning seeds, not adopted by "
         "its rule).", metavar="K", check=rule(check_keep_solved_from))
+    init_policy: str | None = option(
+        None, "the target's initial policy: pd holds its initial pose; decoded tracks, with a "
+        "PD controller, the target states that g read backwards gives for the source's feature "
+        "targets (every method with a transfer term alike; none and shaped start from pd).",
+        choices=INIT_POLICIES, default_text=lambda: _per_experiment("init_policy", "s"))
+    init_gain: float | None = option(
+        None, "factor on the robot's PD gains of the decoded initial policy.", metavar="G",
+        default_text=lambda: _per_experiment("init_gain"), check=positive)
     plugins: tuple[str, ...] = option((), PLUGINS_HELP, metavar="MODULE_OR_FILE")
     out: Path = option(Path("runs/latest"), "output folder for results.json and curve.png.",
                        metavar="DIR", check=writable_dir)
@@ -239,6 +257,8 @@ class RunConfig:
         _choose("method", self.method, method_choices())
         _choose("alignment", self.alignment, ALIGNMENTS)
         _choose("transfer scale", self.transfer_scale, TRANSFER_SCALES)
+        if self.init_policy is not None:
+            _choose("initial policy", self.init_policy, INIT_POLICIES)
         for p in self.proxies or ():
             _choose("proxy", p, self.spec.proxies)
         check_fields(self)   # each option's declared check: the command line's rules
@@ -266,6 +286,19 @@ class RunConfig:
     def velocities(self) -> float:
         """The velocity weight of the embedding's input (the option, else the experiment's)."""
         return self.spec.velocity_weight if self.velocity_weight is None else self.velocity_weight
+
+    @property
+    def target_init(self) -> str:
+        """The target's initial policy (the option, else the experiment's); ``pd`` for a
+        method without a transfer term, whose target has nothing to decode."""
+        if not self.uses_embedding:
+            return "pd"
+        return self.init_policy or self.spec.init_policy
+
+    @property
+    def tracking_gain(self) -> float:
+        """The decoded initial policy's gain factor (the option, else the experiment's)."""
+        return self.spec.init_gain if self.init_gain is None else self.init_gain
 
     @property
     def canonical_directions(self) -> int | None:
@@ -304,8 +337,10 @@ def _choose(what: str, value: str, choices: tuple[str, ...]) -> None:
 
 SIZE_OPTIONS = ("skill_iterations", "samples", "T", "dtw_rounds", "embedding_epochs")
 """The integer options that size a run, shared by every command."""
-TARGET_OPTIONS = ("alpha", "late_alpha", "decay_from", "transfer_scale", "keep_solved_from")
-"""The target's options (the transfer weight's schedule and the optimiser), shared likewise."""
+TARGET_OPTIONS = ("alpha", "late_alpha", "decay_from", "transfer_scale", "keep_solved_from",
+                  "init_policy", "init_gain")
+"""The target's options (the transfer weight's schedule, the optimiser and its initial
+policy), shared likewise."""
 EMBEDDING_OPTIONS = ("dtw_band", "dtw_min_gain", "embedding_members", "velocity_weight",
                      "cca_dim", "embedding_holdout")
 """The embedding's options, shared likewise."""
@@ -316,9 +351,9 @@ RUN_GROUPS = (("what to run", ("experiment", "method", "alignment", "proxies", "
               ("the embedding", EMBEDDING_OPTIONS))
 
 
-def _per_experiment(name: str) -> str:
+def _per_experiment(name: str, form: str = "g") -> str:
     """An experiment-dependent default in words: "the experiment's: button 1, pull 3"."""
-    return "the experiment's: " + ", ".join(f"{e.name} {getattr(e, name):g}"
+    return "the experiment's: " + ", ".join(f"{e.name} {getattr(e, name):{form}}"
                                             for e in EXPERIMENTS.values())
 
 
@@ -373,7 +408,8 @@ def run_config_argv(cfg: RunConfig) -> list[str]:
 
 
 __all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "EMBEDDING_OPTIONS", "EXPERIMENTS",
-           "EXPERIMENT_CHOICES", "METHODS", "METHOD_CHOICES", "NO_EMBEDDING", "RUN_GROUPS",
+           "EXPERIMENT_CHOICES", "INIT_POLICIES", "METHODS", "METHOD_CHOICES", "NO_EMBEDDING",
+           "RUN_GROUPS",
            "SIZE_OPTIONS", "TARGET_OPTIONS", "TRANSFER_SCALES", "LiveChoices", "method_choices",
            "AlphaSchedule", "ExperimentSpec", "Options", "RunConfig", "add_options",
            "add_plugin_args", "add_run_args", "parse_run_args", "register_experiment",

@@ -26,6 +26,7 @@ from common.run.pipeline import (
     proxy_specs,
     run_results,
     source_test_skill,
+    target_optimizer,
 )
 from common.run.results import RunResults, save_results
 from common.run.skills import cached_skill
@@ -86,7 +87,7 @@ def run_inproc(cfg: RunConfig, say: Callable[[str], None] = print,
         say("embedding on held-out proxy episodes: " + ", ".join(
             f"{k} {v:.3g}" for k, v in quality.items()))
     env = cfg.make_env(spec.target_robot, spec.test_task)
-    opt = ILQG(env, env.test_conditions, cfg.ilqg(env))
+    opt = target_optimizer(cfg, env, emb, fbars)
     costs = TargetCosts(cfg, env)
     logs: list[IterationLog] = []
     for i in range(cfg.iterations):

@@ -6,7 +6,8 @@ three services compose the very same code:
 3. the proxy trajectories' agent states become :class:`~common.embedding.ProxyData`,
 4. the embedding is fitted on a time or DTW pairing (:func:`learn_embedding`),
 5. the target learns the test skill from its sparse cost plus the transfer cost
-   (:func:`target_costs` each iteration, fed to :class:`~common.trajopt.algorithm.ILQG`).
+   (:func:`target_costs` each iteration, fed to the :class:`~common.trajopt.algorithm.ILQG`
+   that :func:`target_optimizer` starts).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from common.embedding import (
     IFSConfig,
     ProxyData,
     TrajKey,
+    decode_states,
     fit_embedding_em,
     mean_source_features,
     mean_step_offset,
@@ -37,7 +39,7 @@ from common.run.embedding_cache import cached_fit, data_digest
 from common.run.experiment import RunConfig
 from common.run.results import RunResults
 from common.run.skills import Skill, SkillSpec, learn_skill
-from common.trajopt.algorithm import IterationLog
+from common.trajopt.algorithm import ILQG, ConditionState, IterationLog, tracking_policy
 
 log = logging.getLogger(__name__)
 Say = Callable[[str], None]
@@ -210,6 +212,34 @@ def feature_spread(fbars: Mapping[int, np.ndarray]) -> float:
     scale of the feature space along the source's demonstrations."""
     stacked = np.concatenate([np.asarray(f) for f in fbars.values()])
     return max(float(stacked.var(axis=0).sum()), 1e-8)
+
+
+def decoded_reference(env: Env, emb: Embedding, fbar: np.ndarray, condition: int) -> np.ndarray:
+    """The target states ``[T, dX]`` of one condition that follow f̄: its initial state with the
+    agent part replaced, step by step, by g read backwards (:func:`decode_states`, moves
+    measured in the spread of g's normalised input where the embedding has one)."""
+    x0 = np.asarray(env.x0(condition), dtype=float)
+    start = x0[env.agent_slice]
+    norm = getattr(emb, "norm_T", None)
+    scale = norm.std if norm is not None else np.ones_like(start)
+    X_ref = np.tile(x0, (len(fbar), 1))
+    X_ref[:, env.agent_slice] = decode_states(emb, fbar, start, scale)
+    return X_ref
+
+
+def target_optimizer(cfg: RunConfig, env: Env, emb: Embedding | None,
+                     fbars: Mapping[int, np.ndarray] | None) -> ILQG:
+    """The target's optimiser before its first iteration: each held-out condition starts from
+    the run's initial policy (``RunConfig.target_init``): PD toward its initial pose, or
+    ``decoded``, PD along :func:`decoded_reference` with the gains times ``tracking_gain``
+    (only with a transfer term; else PD)."""
+    config = cfg.ilqg(env)
+    if cfg.target_init != "decoded" or not has_transfer(cfg, emb, fbars):
+        return ILQG(env, env.test_conditions, config)
+    states = {m: ConditionState(tracking_policy(env, decoded_reference(env, emb, fbars[m], m),
+                                                config, cfg.tracking_gain), config.initial_eta)
+              for m in env.test_conditions}
+    return ILQG(env, env.test_conditions, config, states=states)
 
 
 class TargetCosts:

@@ -26,7 +26,8 @@ from common.costs import Cost
 from common.embedding import Embedding
 from common.envs.env import Env
 from common.run.experiment import RunConfig
-from common.run.pipeline import TargetCosts, demo_feature_targets
+from common.run.pipeline import TargetCosts, demo_feature_targets, target_optimizer
+from common.trajopt.algorithm import ILQG
 from services.messages import check_demo, embedding_from_message, layout
 
 log = logging.getLogger(__name__)
@@ -178,14 +179,23 @@ class TargetCore:
         comes back as the same objects, as in-process) with the newest weights."""
         if self._target_costs is None:
             self._target_costs = TargetCosts(self.cfg, env)
-        emb = None
-        if self.cfg.uses_embedding:
-            version, emb = self.weights.current()
-            if version != self._used_version or self._fbars is None:
-                self._fbars = self.demos.feature_targets(emb)
-                self._used_version, self.used_embedding = version, emb
-                log.info("iteration %d uses weights v%d", iteration + 1, version)
-        return self._target_costs(emb, self._fbars, iteration)
+        return self._target_costs(*self._current(iteration), iteration)
+
+    def start_optimizer(self, env: Env) -> ILQG:
+        """The optimiser of a run's first iteration, started as in-process
+        (common.run.pipeline.target_optimizer) from the newest weights and the demos."""
+        return target_optimizer(self.cfg, env, *self._current(0))
+
+    def _current(self, iteration: int) -> tuple[Embedding | None, Mapping[int, np.ndarray] | None]:
+        """The newest embedding and its feature targets (made again for a new version)."""
+        if not self.cfg.uses_embedding:
+            return None, self._fbars
+        version, emb = self.weights.current()
+        if version != self._used_version or self._fbars is None:
+            self._fbars = self.demos.feature_targets(emb)
+            self._used_version, self.used_embedding = version, emb
+            log.info("iteration %d uses weights v%d", iteration + 1, version)
+        return emb, self._fbars
 
     def restore_used(self, version: int, emb: Embedding | None) -> None:
         """Take ``emb`` (weights ``version``) as the one the last costs used: a restarted

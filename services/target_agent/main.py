@@ -22,6 +22,7 @@ import shlex
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
@@ -107,11 +108,15 @@ class TargetCheckpoint:
         for path in (self.policies, self.logs, self.embedding):
             path.unlink(missing_ok=True)
 
-    def load(self, env: Env, config: ILQGConfig
+    def load(self, env: Env, config: ILQGConfig, fresh: Callable[[], ILQG] | None = None
              ) -> tuple[ILQG, list[IterationLog], tuple[int, Embedding | None]]:
         """The saved optimiser, logs and (version, embedding) used last, or a fresh optimiser
-        (iteration 0, said in the log) if there is no usable pair (missing, truncated,
-        garbage, another format); (-1, None) for the embedding if it was none or is lost."""
+        (``fresh()``, default PD-initialised; iteration 0, said in the log) if there is no
+        usable pair (missing, truncated, garbage, another format); (-1, None) for the
+        embedding if it was none or is lost."""
+        if fresh is None:
+            def fresh() -> ILQG:
+                return ILQG(env, env.test_conditions, config)
         try:
             raw = json.loads(self.logs.read_text())
             logs = [IterationLog(**{k: tuple(v) if isinstance(v, list) else v
@@ -122,10 +127,10 @@ class TargetCheckpoint:
             if self.logs.exists() or self.policies.exists():
                 log.warning("ignoring the unreadable checkpoint %s: starting over from "
                             "iteration 0 (%s)", self.policies, e)
-            return ILQG(env, env.test_conditions, config), [], (-1, None)
+            return fresh(), [], (-1, None)
         if opt.iteration != len(logs) or opt.conditions != tuple(env.test_conditions):
             log.warning("ignoring a checkpoint that does not match this run")
-            return ILQG(env, env.test_conditions, config), [], (-1, None)
+            return fresh(), [], (-1, None)
         return opt, logs, self._load_used(version)
 
     def _load_used(self, version: int) -> tuple[int, Embedding | None]:
@@ -237,7 +242,8 @@ class Target:
         Returns the optimiser (its final policies) and every iteration's log."""
         env = self.cfg.make_env(self.service.robot, self.cfg.spec.test_task)
         checkpoint = TargetCheckpoint(self.cfg.out, self.service.bus.keys.run_id)
-        opt, logs, used = checkpoint.load(env, self.cfg.ilqg(env))
+        opt, logs, used = checkpoint.load(env, self.cfg.ilqg(env),
+                                          lambda: self.core.start_optimizer(env))
         self.core.restore_used(*used)
         if logs:
             log.info("resumed from %s after iteration %d", checkpoint.policies, len(logs))
