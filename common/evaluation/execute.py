@@ -57,9 +57,11 @@ def config_record(cfg: RunConfig) -> dict:
         record.pop("keep_solved_from")
     if cfg.embedding_holdout == 0:  # likewise
         record.pop("embedding_holdout")
-    record.pop("init_policy"), record.pop("init_gain")
+    record.pop("init_policy"), record.pop("init_gain"), record.pop("dynamics_prior")
     if cfg.target_init != "pd":  # likewise: only a decoded start is said, with its gain
         record["init_policy"], record["init_gain"] = cfg.target_init, cfg.tracking_gain
+    if cfg.target_prior != "fresh":  # and only a pre-filled prior
+        record["dynamics_prior"] = cfg.target_prior
     plugins = record.pop("plugins")
     if plugins:  # a run without plugins keeps the record it had before they existed
         record["plugins"] = list(plugins)

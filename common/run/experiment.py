@@ -35,6 +35,10 @@ NO_EMBEDDING = ("none", "shaped")
 """The methods whose target uses no embedding and no source demonstration (the sparse cost
 alone; the shaped cost)."""
 TRANSFER_SCALES = ("unit", "raw")
+DYNAMICS_PRIORS = ("fresh", "proxies")
+"""The target's dynamics prior before its first samples: ``fresh`` (empty, GPS's) or
+``proxies``, the GMM pre-filled with the target robot's own proxy-skill demos
+(:func:`common.run.pipeline.prefill_prior`), for every method alike."""
 INIT_POLICIES = ("pd", "decoded")
 """The target's initial policy: ``pd`` holds its initial pose (GPS's initialisation);
 ``decoded`` tracks the agent states that g read backwards gives for the source's feature
@@ -61,10 +65,10 @@ class ExperimentSpec:
     """Which robots, which proxy skills, which test skill, the default transfer weight,
     whether the target's iLQG rejects updates that made its fitted cost worse, its KL step,
     its initial policy (``INIT_POLICIES``) and that policy's gain factor on the robot's PD
-    gains, and by default how many fits of the embedding make the run's ensemble, how loud the
-    velocities are in the embedding's input (``EmbeddingConfig.velocity_weight``) and how many
-    target iterations a run takes when the command line does not say (``run_local.py``, the
-    services and the sweeps alike)."""
+    gains, its dynamics prior (``DYNAMICS_PRIORS``), and by default how many fits of the
+    embedding make the run's ensemble, how loud the velocities are in the embedding's input
+    (``EmbeddingConfig.velocity_weight``) and how many target iterations a run takes when the
+    command line does not say (``run_local.py``, the services and the sweeps alike)."""
 
     name: str
     source_robot: str
@@ -79,6 +83,7 @@ class ExperimentSpec:
     iterations: int = 10
     init_policy: str = "pd"
     init_gain: float = 1.0
+    dynamics_prior: str = "fresh"
 
 
 EXPERIMENTS = {
@@ -138,9 +143,11 @@ def register_experiment(spec: ExperimentSpec) -> None:
         raise ValueError(f"experiment {spec.name!r}: needs alpha > 0, kl_step > 0 and "
                          "embedding_members >= 1")
     check_velocity_weight(spec.velocity_weight)
-    if spec.init_policy not in INIT_POLICIES or spec.init_gain <= 0:
+    if spec.init_policy not in INIT_POLICIES or spec.init_gain <= 0 or \
+            spec.dynamics_prior not in DYNAMICS_PRIORS:
         raise ValueError(f"experiment {spec.name!r}: init_policy must be one of "
-                         f"{', '.join(INIT_POLICIES)} and init_gain > 0")
+                         f"{', '.join(INIT_POLICIES)}, init_gain > 0 and dynamics_prior one "
+                         f"of {', '.join(DYNAMICS_PRIORS)}")
     EXPERIMENTS[spec.name] = spec
 
 
@@ -243,6 +250,11 @@ class RunConfig:
     init_gain: float | None = option(
         None, "factor on the robot's PD gains of the decoded initial policy.", metavar="G",
         default_text=lambda: _per_experiment("init_gain"), check=positive)
+    dynamics_prior: str | None = option(
+        None, "the target's dynamics prior before its first samples: fresh starts empty; "
+        "proxies pre-fills its Gaussian mixture with the target robot's own proxy-skill demos "
+        "(the same robot's dynamics, the test task's object at rest), for every method alike.",
+        choices=DYNAMICS_PRIORS, default_text=lambda: _per_experiment("dynamics_prior", "s"))
     plugins: tuple[str, ...] = option((), PLUGINS_HELP, metavar="MODULE_OR_FILE")
     out: Path = option(Path("runs/latest"), "output folder for results.json and curve.png.",
                        metavar="DIR", check=writable_dir)
@@ -259,6 +271,8 @@ class RunConfig:
         _choose("transfer scale", self.transfer_scale, TRANSFER_SCALES)
         if self.init_policy is not None:
             _choose("initial policy", self.init_policy, INIT_POLICIES)
+        if self.dynamics_prior is not None:
+            _choose("dynamics prior", self.dynamics_prior, DYNAMICS_PRIORS)
         for p in self.proxies or ():
             _choose("proxy", p, self.spec.proxies)
         check_fields(self)   # each option's declared check: the command line's rules
@@ -294,6 +308,11 @@ class RunConfig:
         if not self.uses_embedding:
             return "pd"
         return self.init_policy or self.spec.init_policy
+
+    @property
+    def target_prior(self) -> str:
+        """The target's dynamics prior (the option, else the experiment's)."""
+        return self.dynamics_prior or self.spec.dynamics_prior
 
     @property
     def tracking_gain(self) -> float:
@@ -338,9 +357,9 @@ def _choose(what: str, value: str, choices: tuple[str, ...]) -> None:
 SIZE_OPTIONS = ("skill_iterations", "samples", "T", "dtw_rounds", "embedding_epochs")
 """The integer options that size a run, shared by every command."""
 TARGET_OPTIONS = ("alpha", "late_alpha", "decay_from", "transfer_scale", "keep_solved_from",
-                  "init_policy", "init_gain")
-"""The target's options (the transfer weight's schedule, the optimiser and its initial
-policy), shared likewise."""
+                  "init_policy", "init_gain", "dynamics_prior")
+"""The target's options (the transfer weight's schedule, the optimiser, its initial policy
+and dynamics prior), shared likewise."""
 EMBEDDING_OPTIONS = ("dtw_band", "dtw_min_gain", "embedding_members", "velocity_weight",
                      "cca_dim", "embedding_holdout")
 """The embedding's options, shared likewise."""
@@ -407,7 +426,8 @@ def run_config_argv(cfg: RunConfig) -> list[str]:
     return argv
 
 
-__all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "EMBEDDING_OPTIONS", "EXPERIMENTS",
+__all__ = ["ALIGNMENTS", "CANONICAL_METHODS", "DYNAMICS_PRIORS", "EMBEDDING_OPTIONS",
+           "EXPERIMENTS",
            "EXPERIMENT_CHOICES", "INIT_POLICIES", "METHODS", "METHOD_CHOICES", "NO_EMBEDDING",
            "RUN_GROUPS",
            "SIZE_OPTIONS", "TARGET_OPTIONS", "TRANSFER_SCALES", "LiveChoices", "method_choices",

@@ -69,7 +69,7 @@ def run_inproc(cfg: RunConfig, say: Callable[[str], None] = print,
     keeps the final policies for its image strips)."""
     t0 = time.perf_counter()
     spec = cfg.spec
-    emb, fbars, quality, pairing = None, None, None, None
+    emb, fbars, quality, pairing, target = None, None, None, None, None
     if cfg.uses_embedding:
         with skills_aside(cfg, spec.target_robot, say):
             source = proxy_skills(cfg, spec.source_robot, say)
@@ -87,7 +87,9 @@ def run_inproc(cfg: RunConfig, say: Callable[[str], None] = print,
         say("embedding on held-out proxy episodes: " + ", ".join(
             f"{k} {v:.3g}" for k, v in quality.items()))
     env = cfg.make_env(spec.target_robot, spec.test_task)
-    opt = target_optimizer(cfg, env, emb, fbars)
+    if target is None and cfg.target_prior == "proxies":   # a method without an embedding
+        target = proxy_skills(cfg, spec.target_robot, say)
+    opt = target_optimizer(cfg, env, emb, fbars, target)
     costs = TargetCosts(cfg, env)
     logs: list[IterationLog] = []
     for i in range(cfg.iterations):

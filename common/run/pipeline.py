@@ -228,18 +228,58 @@ def decoded_reference(env: Env, emb: Embedding, fbar: np.ndarray, condition: int
 
 
 def target_optimizer(cfg: RunConfig, env: Env, emb: Embedding | None,
-                     fbars: Mapping[int, np.ndarray] | None) -> ILQG:
+                     fbars: Mapping[int, np.ndarray] | None,
+                     proxies: Mapping[str, Skill] | None = None) -> ILQG:
     """The target's optimiser before its first iteration: each held-out condition starts from
     the run's initial policy (``RunConfig.target_init``): PD toward its initial pose, or
     ``decoded``, PD along :func:`decoded_reference` with the gains times ``tracking_gain``
-    (only with a transfer term; else PD)."""
+    (only with a transfer term; else PD). With ``RunConfig.target_prior`` ``proxies``, its
+    dynamics prior starts from the target robot's proxy skills (:func:`prefill_prior`;
+    ``proxies`` must then be given: :func:`proxy_skills` of the target robot)."""
     config = cfg.ilqg(env)
-    if cfg.target_init != "decoded" or not has_transfer(cfg, emb, fbars):
-        return ILQG(env, env.test_conditions, config)
-    states = {m: ConditionState(tracking_policy(env, decoded_reference(env, emb, fbars[m], m),
-                                                config, cfg.tracking_gain), config.initial_eta)
-              for m in env.test_conditions}
-    return ILQG(env, env.test_conditions, config, states=states)
+    states = None
+    if cfg.target_init == "decoded" and has_transfer(cfg, emb, fbars):
+        states = {m: ConditionState(tracking_policy(
+            env, decoded_reference(env, emb, fbars[m], m), config, cfg.tracking_gain),
+            config.initial_eta) for m in env.test_conditions}
+    opt = ILQG(env, env.test_conditions, config, states=states)
+    if cfg.target_prior == "proxies":
+        if proxies is None:
+            raise ValueError("a dynamics prior from the proxies needs the target's proxy skills")
+        prefill_prior(opt, env, proxies)
+    return opt
+
+
+def as_test_episodes(env: Env, skills: Mapping[str, Skill]) -> tuple[np.ndarray, np.ndarray]:
+    """The demos of the same robot's ``skills`` as states and actions of ``env``'s task,
+    ``[N, T, dX]`` and ``[N, T, dU]``: each demo's agent states and actions, with the test
+    task's own part held at its initial value (its object at rest, as it is in the proxies'
+    free motion of the arm)."""
+    rest = np.asarray(env.x0(env.test_conditions[0]), dtype=float)
+    X, U = [], []
+    for skill in skills.values():
+        for m in skill.spec.conditions:
+            demos = agent_states(skill, m)
+            states = np.broadcast_to(rest, (*demos.shape[:2], len(rest))).copy()
+            states[:, :, env.agent_slice] = demos
+            X.append(states)
+            U.append(skill.U[m])
+    return np.concatenate(X), np.concatenate(U)
+
+
+def prefill_prior(opt: ILQG, env: Env, skills: Mapping[str, Skill]) -> None:
+    """Put the target robot's proxy-skill demos (:func:`as_test_episodes`) in the buffer of
+    ``opt``'s dynamics prior and fit its mixture, before the first samples: an informed prior
+    on the robot's own dynamics over the states its proxies visited (they stay in the buffer
+    until ``prior_iterations`` of samples push them out)."""
+    if opt.prior is None:
+        raise ValueError("the target's optimiser has no dynamics prior (use_prior is off)")
+    X, U = as_test_episodes(env, skills)
+    if X.shape[1:] != (env.T, env.dX) or U.shape[1:] != (env.T, env.dU):
+        raise ValueError(f"proxy demos of shape {X.shape[1:]}, {U.shape[1:]} do not fit the "
+                         f"test task's {(env.T, env.dX)}, {(env.T, env.dU)}")
+    rng = np.random.default_rng([opt.config.seed, 7919, 1])
+    opt.prior.update(X, U, np.full(len(X), -1), rng)
 
 
 class TargetCosts:

@@ -27,6 +27,7 @@ from common.embedding import Embedding
 from common.envs.env import Env
 from common.run.experiment import RunConfig
 from common.run.pipeline import TargetCosts, demo_feature_targets, target_optimizer
+from common.run.skills import Skill
 from common.trajopt.algorithm import ILQG
 from services.messages import check_demo, embedding_from_message, layout
 
@@ -181,10 +182,11 @@ class TargetCore:
             self._target_costs = TargetCosts(self.cfg, env)
         return self._target_costs(*self._current(iteration), iteration)
 
-    def start_optimizer(self, env: Env) -> ILQG:
+    def start_optimizer(self, env: Env, proxies: Mapping[str, Skill] | None = None) -> ILQG:
         """The optimiser of a run's first iteration, started as in-process
-        (common.run.pipeline.target_optimizer) from the newest weights and the demos."""
-        return target_optimizer(self.cfg, env, *self._current(0))
+        (common.run.pipeline.target_optimizer) from the newest weights, the demos and, for a
+        dynamics prior from them, the robot's proxy skills."""
+        return target_optimizer(self.cfg, env, *self._current(0), proxies)
 
     def _current(self, iteration: int) -> tuple[Embedding | None, Mapping[int, np.ndarray] | None]:
         """The newest embedding and its feature targets (made again for a new version)."""

@@ -242,8 +242,7 @@ class Target:
         Returns the optimiser (its final policies) and every iteration's log."""
         env = self.cfg.make_env(self.service.robot, self.cfg.spec.test_task)
         checkpoint = TargetCheckpoint(self.cfg.out, self.service.bus.keys.run_id)
-        opt, logs, used = checkpoint.load(env, self.cfg.ilqg(env),
-                                          lambda: self.core.start_optimizer(env))
+        opt, logs, used = checkpoint.load(env, self.cfg.ilqg(env), lambda: self.fresh(env))
         self.core.restore_used(*used)
         if logs:
             log.info("resumed from %s after iteration %d", checkpoint.policies, len(logs))
@@ -256,6 +255,13 @@ class Target:
                             started)
             self.publish_progress(logs[-1], env)
         return opt, logs
+
+    def fresh(self, env: Env) -> ILQG:
+        """The optimiser of the run's first iteration, as in-process (with the robot's proxy
+        skills, learned or loaded, for a dynamics prior from them)."""
+        proxies = (proxy_skills(self.cfg, self.service.robot, log.info)
+                   if self.cfg.target_prior == "proxies" else None)
+        return self.core.start_optimizer(env, proxies)
 
     def publish_progress(self, lg: IterationLog, env: Env) -> None:
         """One Progress message (best effort: for monitors) and one line on stdout."""
