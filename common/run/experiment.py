@@ -87,16 +87,20 @@ class ExperimentSpec:
 
 
 EXPERIMENTS = {
-    # button's KL step was chosen on tuning seeds 100-109 (docs/results/button-target-variants)
+    # button's KL step was chosen on tuning seeds 100-109 (docs/results/button-target-variants),
+    # its decoded start with three times the PD gains on seeds 100-119 (results/learn-faster)
     "button": ExperimentSpec("button", "arm3", "arm4", ("reach", "push", "peg"), "button",
-                             AlphaSchedule(1.0), kl_step=2.0, iterations=15),
+                             AlphaSchedule(1.0), kl_step=2.0, iterations=15,
+                             init_policy="decoded", init_gain=3.0),
     # pull's schedule and reject_worse were chosen on tuning seeds 100-103 and 105
     # (docs/results/pull-alpha-tuning), its three embedding members on seeds 100-103 and
     # 105-119 (docs/results/pull-target-variants), its velocity weight on seeds 100-103 and
-    # 105-119 (docs/results/velocity-weight: 0.3, then 0.1)
+    # 105-119 (docs/results/velocity-weight: 0.3, then 0.1), its decoded start with the PD
+    # gains on seeds 100-119 (docs/results/learn-faster)
     "pull": ExperimentSpec("pull", "arm3", "tendon3", ("reach",), "pull",
                            AlphaSchedule(10.0, late_alpha=5.0, decay_from=12), reject_worse=True,
-                           embedding_members=3, velocity_weight=0.1, iterations=20),
+                           embedding_members=3, velocity_weight=0.1, iterations=20,
+                           init_policy="decoded", init_gain=1.0),
 }
 
 
