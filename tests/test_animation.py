@@ -147,6 +147,23 @@ def test_tracking_measures_the_distance_along_the_policys_own_episode(inproc_run
     np.testing.assert_allclose(shifted, np.sqrt(emb.feature_dim), rtol=1e-12)
 
 
+@pytest.mark.slow
+def test_the_initial_row_is_the_runs_own_decoded_start(inproc_run):
+    from common.run.pipeline import all_feature_targets, target_optimizer
+
+    folder, cache, _ = inproc_run
+    cfg = RunConfig(**SMALL, embedding_epochs=2, dtw_rounds=1, out=folder, cache=cache)
+    assert cfg.target_init == "decoded"   # pull's default
+    scene = animation.Scene.of(cfg)
+    assert scene.source is not None and scene.embedding is not None
+    fbars = all_feature_targets(scene.embedding, scene.source)
+    decoded = target_optimizer(cfg, scene.env, scene.embedding, fbars).policies
+    env, pd = _policies(cfg)
+    for m in env.test_conditions:
+        np.testing.assert_array_equal(scene.first[m].k, decoded[m].k)
+        assert not np.allclose(scene.first[m].k, pd[m].k)   # not the PD hold
+
+
 def test_an_unreadable_source_skill_leaves_only_its_row_out(tmp_path):
     from common.run.pipeline import skill_spec
 

@@ -5,8 +5,9 @@ the target's final policies (``policies.npz``, :mod:`common.trajopt.io`, no pick
 ``episodes.gif``: one column per test condition; on top one of the source robot's
 demonstrations whose mean feature path the transfer cost tracks (its first successful one,
 shown when the run used them and the skill cache holds the source's test skill), then the
-target's initial policy and its final one, each a noise-free (mean-action) episode from the
-run's seed; a tile is framed green where its episode succeeds. Nothing here changes a run: the
+target's initial policy (the run's own: PD, or its decoded start) and its final one, each a
+noise-free (mean-action) episode from the run's seed; a tile is framed green where its episode
+succeeds. Nothing here changes a run: the
 episodes are rendered after the last iteration, on the target's own simulator copy, and a skill
 is only ever read from the cache.
 """
@@ -15,19 +16,20 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable, Collection, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
+from common.embedding import Embedding
 from common.embedding.store import EMBEDDING_FILE, load_embedding
 from common.envs.env import Env
 from common.run.experiment import RunConfig
-from common.run.pipeline import skill_spec
+from common.run.pipeline import all_feature_targets, skill_spec, target_optimizer
 from common.run.skills import Skill, cached_skill
 from common.run.views.files import GIF_FILE, POLICIES_FILE, TRACKING_FILE
 from common.run.views.tracking import save_tracking_plot
-from common.trajopt.algorithm import ILQG, IterationLog, initial_policy
+from common.trajopt.algorithm import ILQG, IterationLog
 from common.trajopt.io import save_policies
 from common.trajopt.policy import LinearGaussianPolicy
 
@@ -152,27 +154,48 @@ def save_gif(frames: Sequence[np.ndarray], path: Path, caption: str,
     return path
 
 
-def initial_policies(cfg: RunConfig, env: Env) -> dict[int, LinearGaussianPolicy]:
-    """The target's policies before its first iteration, per test condition of ``env``."""
-    return {m: initial_policy(env, m, cfg.ilqg(env)) for m in env.test_conditions}
+def initial_policies(cfg: RunConfig, env: Env, emb: Embedding | None = None,
+                     source: Skill | None = None) -> dict[int, LinearGaussianPolicy]:
+    """The target's policies before its first iteration, per test condition of ``env``: the
+    run's own start (:func:`common.run.pipeline.target_optimizer`), decoded from ``emb`` and
+    the source's test skill where the run starts decoded and both are at hand, else PD."""
+    fbars = all_feature_targets(emb, source) if emb is not None and source is not None else None
+    start = replace(cfg, dynamics_prior="fresh")   # the prior changes no initial policy
+    return target_optimizer(start, env, emb, fbars).policies
+
+
+def run_embedding(cfg: RunConfig) -> Embedding | None:
+    """The f and g a finished run wrote into its folder; None where it wrote none or the file
+    is unreadable (said in the log)."""
+    path = Path(cfg.out) / EMBEDDING_FILE
+    if not path.is_file():
+        return None
+    try:
+        return load_embedding(path)
+    except ValueError as exc:   # an unreadable file: the views that need it are left out
+        log.warning("%s unreadable: %s", path, exc)
+        return None
 
 
 @dataclass(frozen=True)
 class Scene:
     """What a run's views share, made once: the target ``robot``'s test-task env, its initial
-    policies, and the source's test skill if the run used one and the skill cache holds it."""
+    policies, the source's test skill if the run used one and the skill cache holds it, and the
+    run's f and g if its folder holds them."""
 
     robot: str
     env: Env
     first: dict[int, LinearGaussianPolicy]
     source: Skill | None
+    embedding: Embedding | None = None
 
     @staticmethod
     def of(cfg: RunConfig, robot: str | None = None) -> Scene:
         robot = cfg.spec.target_robot if robot is None else robot
         env = cfg.make_env(robot, cfg.spec.test_task)
         source = cached_source_skill(cfg) if cfg.uses_embedding else None
-        return Scene(robot, env, initial_policies(cfg, env), source)
+        emb = run_embedding(cfg) if cfg.uses_embedding else None
+        return Scene(robot, env, initial_policies(cfg, env, emb, source), source, emb)
 
 
 def _curve(cfg: RunConfig) -> str:
@@ -183,18 +206,13 @@ def save_tracking(cfg: RunConfig, scene: Scene, policies: Mapping[int, LinearGau
                   path: Path) -> Path | None:
     """``tracking.png`` (:mod:`common.run.views.tracking`) of a run whose folder holds its f and
     g and whose skill cache holds the source's test skill; None (nothing written) otherwise."""
-    out = Path(cfg.out)
-    if scene.source is None or not (out / EMBEDDING_FILE).is_file():
+    if scene.source is None or scene.embedding is None:
         return None
     rows = {"initial policy": scene.first, f"after {cfg.iterations} iterations": policies}
     title = (f"{cfg.experiment} {_curve(cfg)}, seed {cfg.seed}: distance to the source's "
              "feature path along noise-free episodes")
-    try:
-        emb = load_embedding(out / EMBEDDING_FILE)
-    except ValueError as exc:   # an unreadable file: no tracking plot, the rest is kept
-        log.warning("no %s: %s", path.name, exc)
-        return None
-    return save_tracking_plot(emb, scene.source, scene.env, rows, cfg.seed, path, title)
+    return save_tracking_plot(scene.embedding, scene.source, scene.env, rows, cfg.seed, path,
+                              title)
 
 
 def save_episodes_gif(cfg: RunConfig, scene: Scene, policies: Mapping[int, LinearGaussianPolicy],
