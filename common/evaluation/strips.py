@@ -1,6 +1,7 @@
 """Image strips of a target episode before and after transfer (the paper's Figures 4 and 7).
 
-"Before" is the target's initial policy (what every method starts from); "after" is the final
+"Before" is the target's PD initial policy, before any transfer (where ``none`` and ``shaped``
+start; a decoded start, ``--init-policy decoded``, already follows the source); "after" is the final
 policy of a run (saved by the sweep as ``policies.npz``). Each row is one noise-free episode
 of the first test condition, rendered at evenly spaced steps.
 """
