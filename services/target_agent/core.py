@@ -191,7 +191,7 @@ class TargetCore:
     def _current(self, iteration: int) -> tuple[Embedding | None, Mapping[int, np.ndarray] | None]:
         """The newest embedding and its feature targets (made again for a new version)."""
         if not self.cfg.uses_embedding:
-            return None, self._fbars
+            return None, None
         version, emb = self.weights.current()
         if version != self._used_version or self._fbars is None:
             self._fbars = self.demos.feature_targets(emb)

@@ -7,9 +7,8 @@ demonstrations whose mean feature path the transfer cost tracks (its first succe
 shown when the run used them and the skill cache holds the source's test skill), then the
 target's initial policy (the run's own: PD, or its decoded start) and its final one, each a
 noise-free (mean-action) episode from the run's seed; a tile is framed green where its episode
-succeeds. Nothing here changes a run: the
-episodes are rendered after the last iteration, on the target's own simulator copy, and a skill
-is only ever read from the cache.
+succeeds. Nothing here changes a run: the episodes are rendered after the last iteration, on
+the target's own simulator copy, and a skill is only ever read from the cache.
 """
 
 from __future__ import annotations
