@@ -16,6 +16,11 @@ import numpy as np
 
 FLOAT_DTYPES = ("float32", "float64")
 INT_DTYPES = ("int32", "int64")
+UINT8_DTYPES = ("uint8",)
+ARRAY_DTYPES: Mapping[str, tuple[str, ...]] = {
+    "float": FLOAT_DTYPES, "int": INT_DTYPES, "uint8": UINT8_DTYPES}
+"""The dtypes an array field of each kind may travel as: its `kind` declares them, the wire
+names the one sent, and the decoder refuses any other (no casting on either side)."""
 MAX_MESSAGE_BYTES = 256 * 1024 * 1024
 MAX_ARRAY_ELEMENTS = 1 << 24
 MAX_NDIM = 4
@@ -136,8 +141,11 @@ class Scalar:
 
 @dataclass(frozen=True)
 class Array:
-    """A numpy array: `kind` "float" or "int", `ndim` (None: 0..MAX_NDIM), `cols` fixes the
-    last dimension, `min_rows` bounds the first, `nonneg` forbids negative entries."""
+    """A numpy array: `kind` one of ARRAY_DTYPES' keys ("float", "int", "uint8"), `ndim`
+    (None: 0..MAX_NDIM), `cols` fixes the last dimension, `min_rows` bounds the first, `dims`
+    bounds each dimension to an inclusive [lo, hi] (None: that one is free), `nonneg` forbids
+    negative entries, `max_elements` caps the element count (a field of small items, such as
+    image bytes, may allow more than the default)."""
 
     kind: str = "float"
     ndim: int | None = 2
@@ -145,9 +153,18 @@ class Array:
     min_rows: int = 1
     nonneg: bool = False
     optional: bool = False
+    dims: tuple[tuple[int, int] | None, ...] | None = None
+    max_elements: int = MAX_ARRAY_ELEMENTS
+
+    def __post_init__(self) -> None:
+        """Refuse a spec that could not be checked (a mistake in the schema, not on the wire)."""
+        if self.kind not in ARRAY_DTYPES:
+            raise ValueError(f"array kind {self.kind!r} is not one of {list(ARRAY_DTYPES)}")
+        if self.dims is not None and len(self.dims) != self.ndim:
+            raise ValueError(f"dims {self.dims} do not give one bound per dimension of {self.ndim}")
 
     def _dtypes(self) -> tuple[str, ...]:
-        return FLOAT_DTYPES if self.kind == "float" else INT_DTYPES
+        return ARRAY_DTYPES[self.kind]
 
     def pack(self, value: Any, where: str) -> dict[str, Any] | None:
         if value is None and self.optional:
@@ -165,7 +182,7 @@ class Array:
             return None
         fields = expect_map(value, ("dtype", "shape", "data"), where)
         dtype = Text(choices=self._dtypes()).unpack(fields["dtype"], f"{where}.dtype")
-        shape = _unpack_shape(fields["shape"], f"{where}.shape")
+        shape = _unpack_shape(fields["shape"], f"{where}.shape", self.max_elements)
         data = fields["data"]
         if not isinstance(data, bytes):
             raise fail(f"{where}.data", f"expected bin, got {type_name(data)}")
@@ -180,25 +197,29 @@ class Array:
     def _check(self, array: np.ndarray, where: str) -> None:
         if array.ndim > MAX_NDIM or (self.ndim is not None and array.ndim != self.ndim):
             raise fail(where, f"expected {self.ndim or f'<= {MAX_NDIM}'}-D, got {array.shape}")
-        if array.size > MAX_ARRAY_ELEMENTS:
-            raise fail(where, f"{array.size} elements exceed {MAX_ARRAY_ELEMENTS}")
+        if array.size > self.max_elements:
+            raise fail(where, f"{array.size} elements exceed {self.max_elements}")
         if self.ndim and array.shape[0] < self.min_rows:
             raise fail(where, f"shape {array.shape} has fewer than {self.min_rows} rows")
         if self.cols is not None and array.shape[-1] != self.cols:
             raise fail(where, f"shape {array.shape} must end in {self.cols}")
+        for axis, bound in enumerate(self.dims or ()):
+            if bound is not None and not bound[0] <= array.shape[axis] <= bound[1]:
+                raise fail(where, f"shape {array.shape}: dimension {axis} outside "
+                                  f"[{bound[0]}, {bound[1]}]")
         if self.kind == "float" and not np.isfinite(array).all():
             raise fail(where, "contains NaN or inf")
         if self.nonneg and array.size and array.min() < 0:
             raise fail(where, "contains negative entries")
 
 
-def _unpack_shape(value: Any, where: str) -> list[int]:
+def _unpack_shape(value: Any, where: str, max_elements: int = MAX_ARRAY_ELEMENTS) -> list[int]:
     """A shape list, checked for rank and element count before anything is allocated."""
     if not isinstance(value, list) or len(value) > MAX_NDIM:
         raise fail(where, f"expected a list of at most {MAX_NDIM} ints, got {value!r:.80}")
-    shape = [Int(0, MAX_ARRAY_ELEMENTS).unpack(n, where) for n in value]
-    if math.prod(shape) > MAX_ARRAY_ELEMENTS:
-        raise fail(where, f"shape {shape} exceeds {MAX_ARRAY_ELEMENTS} elements")
+    shape = [Int(0, max_elements).unpack(n, where) for n in value]
+    if math.prod(shape) > max_elements:
+        raise fail(where, f"shape {shape} exceeds {max_elements} elements")
     return shape
 
 
