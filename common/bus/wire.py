@@ -14,8 +14,11 @@ Wire layout of every message (a msgpack map, strings as UTF-8, binaries as bin):
      <the kind's fields>...}
 
 Numpy arrays travel as ``{"dtype": "float64", "shape": [T, d], "data": <little-endian bytes,
-C order>}`` with dtype one of float32, float64, int32, int64. Nothing is ever pickled.
-Decoded arrays are read-only views of the received bytes (copy before changing them in place).
+C order>}``. Each array field declares its dtypes (float32 or float64 for states, actions and
+weights, int32 or int64 for index pairs, uint8 only for camera frames) and the decoder refuses
+any other, as it refuses a shape whose byte count is not that of the data. Nothing is ever
+pickled. Decoded arrays are read-only views of the received bytes (copy before changing them in
+place).
 
 Usage::
 
@@ -42,6 +45,7 @@ from common.bus.fields import (  # noqa: F401  (WireError and the limits are par
     MAX_NAME_CHARS,
     MAX_NDIM,
     MAX_TEXT_CHARS,
+    UINT8_DTYPES,
     Array,
     Bool,
     Dict,
@@ -57,10 +61,20 @@ from common.bus.fields import (  # noqa: F401  (WireError and the limits are par
     unpack_fields,
 )
 
-SCHEMA_VERSION = 2
-"""2: TestTrajectory carries the demo's sample index and whether it succeeded."""
+SCHEMA_VERSION = 3
+"""2: TestTrajectory carries the demo's sample index and whether it succeeded.
+3: ProxyTrajectory and TestTrajectory may carry the demo's camera frames (uint8 [T, H, W, 3])."""
 _VERSION_KEY = "schema_version"
 ROLES = ("source-agent", "embedding-learner", "target-agent", "router", "tool")
+
+MAX_FRAME_SIDE = 256
+"""Camera frames' height and width are each in [1, MAX_FRAME_SIDE] pixels."""
+FRAME_CHANNELS = 3
+"""Camera frames are RGB: the last dimension is exactly FRAME_CHANNELS."""
+MAX_FRAME_BYTES = 1 << 26
+"""At most 64 MiB of pixels (T * H * W * 3, one byte each) per message: 5461 frames of 64x64,
+341 of 256x256; with the states' T * d float64 (at most 128 MiB) it stays within
+MAX_MESSAGE_BYTES (256 MiB)."""
 
 
 # ----------------------------------------------------------------------------- messages
@@ -93,6 +107,8 @@ class ProxyTrajectory:
     trajectory_id: str
     states: np.ndarray
     actions: np.ndarray | None = None
+    frames: np.ndarray | None = None
+    """The camera image at each state, uint8 [T, H, W, 3] (the image experiment), or None."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -110,6 +126,8 @@ class TestTrajectory:
     """Index of the demo within its condition (the order the target averages them in)."""
     success: bool = True
     """Whether the demo met the test task's success test (the target prefers those)."""
+    frames: np.ndarray | None = None
+    """The camera image at each state, uint8 [T, H, W, 3] (the image experiment), or None."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -196,6 +214,9 @@ _SPECS: dict[type, dict[str, Any]] = {}  # filled below; nested structs refer to
 _NAME = Text()
 _HEADER = Struct(Header, _SPECS)
 _STATES = Array("float", ndim=2)
+_FRAMES = Array("uint8", ndim=4, optional=True, max_elements=MAX_FRAME_BYTES,
+                dims=(None, (1, MAX_FRAME_SIDE), (1, MAX_FRAME_SIDE),
+                      (FRAME_CHANNELS, FRAME_CHANNELS)))
 
 _SPECS.update({
     Header: {"run_id": _NAME, "role": Text(choices=ROLES), "robot": _NAME, "seq": Int()},
@@ -212,6 +233,7 @@ _SPECS.update({
         "trajectory_id": _NAME,
         "states": _STATES,
         "actions": Array("float", ndim=2, optional=True),
+        "frames": _FRAMES,
     },
     TestTrajectory: {
         "header": _HEADER,
@@ -221,6 +243,7 @@ _SPECS.update({
         "states": _STATES,
         "sample": Int(),
         "success": Bool(),
+        "frames": _FRAMES,
     },
     EmbeddingWeights: {
         "header": _HEADER,
@@ -281,9 +304,17 @@ KINDS: dict[str, type] = {
 _KIND_OF: dict[type, str] = {cls: name for name, cls in KINDS.items()}
 
 
+def _check_frames(msg: ProxyTrajectory | TestTrajectory) -> None:
+    """One frame per state: frames' T must be the states' T."""
+    if msg.frames is not None and msg.frames.shape[0] != msg.states.shape[0]:
+        raise WireError(
+            f"frames has {msg.frames.shape[0]} frames, states {msg.states.shape[0]} rows")
+
+
 def _check_proxy(msg: ProxyTrajectory) -> None:
     if msg.actions is not None and msg.actions.shape[0] != msg.states.shape[0]:
         raise WireError(f"actions has {msg.actions.shape[0]} rows, states {msg.states.shape[0]}")
+    _check_frames(msg)
 
 
 def _check_ack(msg: Ack) -> None:
@@ -291,7 +322,8 @@ def _check_ack(msg: Ack) -> None:
         raise WireError(f"acked_kind {msg.acked_kind!r} is not one of {list(KINDS)}")
 
 
-_CROSS_CHECKS: dict[type, Callable[[Any], None]] = {ProxyTrajectory: _check_proxy, Ack: _check_ack}
+_CROSS_CHECKS: dict[type, Callable[[Any], None]] = {
+    ProxyTrajectory: _check_proxy, TestTrajectory: _check_frames, Ack: _check_ack}
 
 
 def kind_of(cls_or_msg: type | Message) -> str:
