@@ -246,3 +246,27 @@ def test_the_learner_skips_unreadable_stored_trajectories(tmp_path, caplog) -> N
         assert TrajectoryStore(tmp_path).count() == 1
     for name in ("truncated", "garbage", "folder"):
         assert str(tmp_path / f"{name}.msgpack") in caplog.text
+
+
+def test_the_learner_skips_stored_trajectories_of_another_schema_version(tmp_path,
+                                                                         caplog) -> None:
+    """A --data-dir kept by a build of schema 2 (before frames) is said and skipped by name,
+    both versions named; a schema-3 trajectory with frames is kept with them and reloads."""
+    import msgpack
+
+    store = TrajectoryStore(tmp_path)
+    header = placeholder_header("t", "target-agent", "arm3")
+    frames = np.random.default_rng(0).integers(0, 256, (4, 8, 8, 3), dtype=np.uint8)
+    store.add(wire.ProxyTrajectory(header, "reach", 0, 0, "arm3-reach-0-0", np.zeros((4, 6)),
+                                   frames=frames))
+    good = next(tmp_path.glob("*.msgpack"))
+    old = msgpack.unpackb(good.read_bytes(), raw=False)
+    old.pop("frames")
+    old.update(schema_version=2, trajectory_id="arm3-reach-0-1")
+    (tmp_path / "version2.msgpack").write_bytes(msgpack.packb(old, use_bin_type=True))
+    with caplog.at_level(logging.WARNING):
+        again = TrajectoryStore(tmp_path)
+    assert again.count() == 1
+    assert str(tmp_path / "version2.msgpack") in caplog.text
+    assert "schema version 2 received, this build speaks version 3" in caplog.text
+    assert wire.decode(good.read_bytes()).frames.tobytes() == frames.tobytes()   # as kept

@@ -40,7 +40,14 @@ def _samples() -> dict[str, Any]:
             RNG.normal(size=(50, 6)),
             RNG.normal(size=(50, 3)).astype(np.float32),
         ),
-        "test_trajectory": TestTrajectory(HEADER, "press", 0, "opt-0", RNG.normal(size=(40, 6))),
+        "test_trajectory": TestTrajectory(
+            HEADER,
+            "press",
+            0,
+            "opt-0",
+            RNG.normal(size=(40, 6)),
+            frames=RNG.integers(0, 256, (40, 4, 5, 3), dtype=np.uint8),
+        ),
         "embedding_weights": EmbeddingWeights(
             HEADER,
             "3link",
@@ -143,6 +150,10 @@ REJECTS = {
     "pickle": (pickle.dumps({"kind": "ack"}), "not a valid msgpack"),
     "int map key": (b"\x81\x01\x02", "not a valid msgpack"),
     "wrong version": (_tampered("ack", _set("schema_version", 99)), "99 received"),
+    "version 2": (
+        _tampered("test_trajectory", _set("schema_version", 2)),
+        "schema version 2 received, this build speaks version 3",
+    ),
     "no version": (_tampered("ack", lambda o: o.pop("schema_version")), "schema_version"),
     "unknown kind": (_tampered("ack", _set("kind", "teleport")), "unknown kind 'teleport'"),
     "missing field": (_tampered("progress", lambda o: o.pop("episodes")), "missing fields"),
