@@ -73,8 +73,7 @@ FRAME_CHANNELS = 3
 """Camera frames are RGB: the last dimension is exactly FRAME_CHANNELS."""
 MAX_FRAME_BYTES = 1 << 26
 """At most 64 MiB of pixels (T * H * W * 3, one byte each) per message: 5461 frames of 64x64,
-341 of 256x256; with the states' T * d float64 (at most 128 MiB) it stays within
-MAX_MESSAGE_BYTES (256 MiB)."""
+341 of 256x256 (the whole message, states included, is still bounded by MAX_MESSAGE_BYTES)."""
 
 
 # ----------------------------------------------------------------------------- messages
@@ -353,11 +352,14 @@ def encode(msg: Message) -> bytes:
     body = pack_fields(msg, type(msg), _SPECS, kind)
     _cross_check(msg)
     try:
-        return msgpack.packb(
+        raw = msgpack.packb(
             {"kind": kind, _VERSION_KEY: SCHEMA_VERSION, **body}, use_bin_type=True
         )
     except (TypeError, ValueError, OverflowError) as exc:
         raise WireError(f"{kind}: cannot pack: {exc}") from exc
+    if len(raw) > MAX_MESSAGE_BYTES:  # every receiver would refuse it: say so before it leaves
+        raise WireError(f"{kind}: message of {len(raw)} bytes exceeds {MAX_MESSAGE_BYTES}")
+    return raw
 
 
 def _unpack_raw(raw: bytes) -> Any:

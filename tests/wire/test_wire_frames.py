@@ -228,6 +228,16 @@ def test_schema_version_2_refused_naming_both_versions(kind: str, frames: str | 
     assert "schema version 2 received" in text and "speaks version 3" in text, text
 
 
+def test_encode_refuses_what_no_receiver_would_take(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A message over MAX_MESSAGE_BYTES (here lowered) is refused before it leaves."""
+    raw = encode(_proxy(_frames()))
+    monkeypatch.setattr(wire, "MAX_MESSAGE_BYTES", len(raw) - 1)
+    with pytest.raises(WireError, match=f"proxy_trajectory: message of {len(raw)} bytes exceeds"):
+        encode(_proxy(_frames()))
+    with pytest.raises(WireError, match=f"message of {len(raw)} bytes exceeds"):
+        decode(raw)
+
+
 def test_array_spec_refuses_an_unknown_kind_or_mismatched_dims() -> None:
     with pytest.raises(ValueError, match="array kind 'uint16'"):
         Array("uint16")
