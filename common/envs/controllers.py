@@ -161,19 +161,26 @@ def _reach(env: Env, c: int, local: Callable) -> list[Phase]:
     return [(0.0, {"ee": env.marker("target", c)})]
 
 
+# How far (m) the push aims the ee into the block's far side: at 3 cm arm4 pushed too slowly
+# to arrive in conditions 3 and 6; at 5 cm arm3's ee slid off the block in condition 7.
+PUSH_PRESS = 0.045
+
+
 def _push(env: Env, c: int, local: Callable) -> list[Phase]:
+    """Behind the block on the line to the goal, then press it goalward (push, blockpush)."""
     block, goal = env.marker("block", c), env.marker("goal", c)
     u = (goal - block) / np.linalg.norm(goal - block)
     site = env.data.site("block")
 
     def behind_block() -> np.ndarray:
-        """A point on the block's side opposite the goal, pressed in by up to 3 cm while the
-        block is away from the goal: pushes it there and re-aims as it drifts sideways."""
+        """A point on the block's side opposite the goal, pressed in by up to ``PUSH_PRESS``
+        while the block is away from the goal: pushes it there and re-aims as it drifts
+        sideways."""
         d = goal - site.xpos
         dist = np.linalg.norm(d)
         if dist < 0.02:  # there: back off along the original direction
             return site.xpos - 0.07 * u
-        return site.xpos - (0.06 - min(dist, 0.03)) * d / dist
+        return site.xpos - (0.06 - min(dist, PUSH_PRESS)) * d / dist
 
     return [(0.0, {"ee": block - 0.12 * u}), (0.3, {"ee": block - 0.07 * u}),
             (0.4, {"ee": behind_block})]
@@ -211,4 +218,5 @@ def _pull(env: Env, c: int, local: Callable) -> list[Phase]:
 
 SCRIPTS: dict[str, Callable[[Env, int, Callable], list[Phase] | Controller]] = {
     "reach": _reach, "push": _push, "peg": _peg, "button": _button, "pull": _pull,
+    "blockpush": _push,
 }

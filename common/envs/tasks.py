@@ -13,7 +13,8 @@ term* holds the segment between two robot points parallel and equal to the one b
 markers (the peg along the slot's axis). A term may act
 in a time window only (a via point the arm should pass first). Proxy tasks (reach, push, peg)
 have a single cost, so their ``"sparse"`` cost is their ``"shaped"`` one; test tasks (button,
-pull) have a sparse cost that only sees the object's joint.
+pull, blockpush) have a sparse cost that only sees the object: its joint, or (blockpush) the
+block's distance to the goal.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 PROXY_TASKS = ("reach", "push", "peg")
-TEST_TASKS = ("button", "pull")
+TEST_TASKS = ("button", "pull", "blockpush")
 COST_KINDS = ("shaped", "sparse")
 
 TRAIN_CONDITIONS = (0, 1, 2, 3)
@@ -153,6 +154,17 @@ def _placements(*pairs: tuple[float, float]) -> tuple[Placement, ...]:
 BUTTON_GOAL = 0.05  # the marker is 5 cm behind the button's rest position
 PULL_GOAL = -0.15  # the block's goal is 15 cm inward of its outer stop
 
+PUSH_PLACEMENTS = _placements((-35, 0.44), (-10, 0.48), (15, 0.42), (40, 0.46),
+                              (-22, 0.46), (2, 0.44), (28, 0.48), (-45, 0.42))
+BLOCK_TO_GOAL = PointTerm("block", "goal", 2.0, final=10.0)
+"""Push's block term, blockpush's whole sparse cost: the block's centre to the goal."""
+PUSH_SHAPED: tuple[Term, ...] = (
+    PointTerm("ee", "approach", 1.0, (0.0, 0.25)),
+    PointTerm("ee", "push_from", 2.0, (0.25, 1.0), moving=True),
+    BLOCK_TO_GOAL,
+)
+"""Push's cost, also blockpush's shaped one: behind the block, then follow it goalward."""
+
 TASKS: dict[str, TaskSpec] = {
     "reach": TaskSpec(
         "reach", "reach.xml", None, (), ("ee",),
@@ -163,11 +175,7 @@ TASKS: dict[str, TaskSpec] = {
     ),
     "push": TaskSpec(
         "push", "push.xml", None, ("block_x", "block_y"), ("ee", "block", "push_from"),
-        _placements((-35, 0.44), (-10, 0.48), (15, 0.42), (40, 0.46),
-                    (-22, 0.46), (2, 0.44), (28, 0.48), (-45, 0.42)),
-        (PointTerm("ee", "approach", 1.0, (0.0, 0.25)),
-         PointTerm("ee", "push_from", 2.0, (0.25, 1.0), moving=True),
-         PointTerm("block", "goal", 2.0, final=10.0)), None,
+        PUSH_PLACEMENTS, PUSH_SHAPED, None,
         PointSuccess("block", "goal", 0.05),
     ),
     "peg": TaskSpec(
@@ -202,11 +210,19 @@ TASKS: dict[str, TaskSpec] = {
         (JointTerm("block", PULL_GOAL, 10.0),),
         JointSuccess("block", PULL_GOAL, 0.03),
     ),
+    # the image experiment's test task (paper §5.4): push's block, goal, placements and cost
+    # as the shaped one; the sparse cost sees the block alone
+    "blockpush": TaskSpec(
+        "blockpush", "push.xml", None, ("block_x", "block_y"), ("ee", "block", "push_from"),
+        PUSH_PLACEMENTS, PUSH_SHAPED, (BLOCK_TO_GOAL,),
+        PointSuccess("block", "goal", 0.05),
+    ),
 }
 
 PAIRS: list[tuple[str, str]] = [
     *((r, t) for r in ("arm3", "arm4") for t in ("reach", "push", "peg", "button")),
     ("arm3", "pull"), ("tendon3", "reach"), ("tendon3", "pull"),
+    ("arm3", "blockpush"), ("arm4", "blockpush"),
 ]
 """The (robot, task) pairs that make an environment; one list, grown in place by
 :mod:`common.envs.registry`."""

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from common.envs import PAIRS, make_env
+from common.envs import PAIRS, TEST_TASKS, make_env
 from common.envs.controllers import (
     noise_controller,
     random_pose_pd_controller,
@@ -16,15 +16,16 @@ from common.envs.controllers import (
 )
 from common.envs.tasks import OffsetTerm
 
-TEST_PAIRS = [p for p in PAIRS if p[1] in ("button", "pull")]
+TEST_PAIRS = [p for p in PAIRS if p[1] in TEST_TASKS]
 EXPLORATION = {"noise": noise_controller, "pd_random_pose": random_pose_pd_controller}
 
 # Conditions (of 8) on which the scripted controller must succeed, per pair: a floor under
 # what it reaches today, so that geometry changes that break solvability fail here.
 SCRIPTED_FLOOR = {("arm3", "reach"): 8, ("arm4", "reach"): 8, ("tendon3", "reach"): 8,
                   ("arm3", "button"): 8, ("arm4", "button"): 8, ("arm3", "push"): 8,
-                  ("arm4", "push"): 6, ("arm3", "pull"): 8, ("tendon3", "pull"): 8,
-                  ("arm3", "peg"): 8, ("arm4", "peg"): 8}
+                  ("arm4", "push"): 8, ("arm3", "pull"): 8, ("tendon3", "pull"): 8,
+                  ("arm3", "peg"): 8, ("arm4", "peg"): 8, ("arm3", "blockpush"): 8,
+                  ("arm4", "blockpush"): 8}
 
 
 @pytest.mark.slow
@@ -96,7 +97,9 @@ def test_sparse_cost_is_constant_until_the_object_moves(pair):
     assert np.abs(traj.X[:, env.env_slice]).max() == 0.0
     assert np.ptp(traj.X[:, env.position_slice], axis=0).min() > 1e-3
     sparse = env.cost("sparse", 0, action_weight=0.0).expand(traj)
-    assert np.ptp(sparse.l) == 0.0 and np.abs(sparse.lx[:, env.agent_slice]).max() == 0.0
+    (term,) = env.task_spec.terms("sparse")  # one term, on the object
+    assert np.ptp(sparse.l[:-1]) == 0.0 and np.abs(sparse.lx[:, env.agent_slice]).max() == 0.0
+    assert sparse.l[-1] == pytest.approx(term.final * sparse.l[0])  # its final multiplier
     shaped = env.cost("shaped", 0, action_weight=0.0).expand(traj)
     assert np.ptp(shaped.l) > 0.0
 
