@@ -1,5 +1,5 @@
 <!-- Shared scene for every robot x task model: physics options, rendering quality, default
-     classes for robot links and task objects, the floor, a light and the top-down camera.
+     classes for robot links and task objects, the floor, a light and two top-down cameras.
      The arms move in the horizontal plane z = 0 (hinge axes along z, no gravity). -->
 <mujoco model="scene">
   <compiler angle="radian" autolimits="true"/>
@@ -33,6 +33,12 @@
   <worldbody>
     <light name="top" pos="0.3 0 2" dir="0 0 -1" directional="true"/>
     <camera name="top" pos="0.3 0 1.55" xyaxes="0 -1 0 1 0 0" fovy="45"/>
+    <!-- the image experiment's camera (paper 5.4), the same for every robot: straight down,
+         the base at the bottom, +x up; at z = 0 it sees the square x -0.239...0.699,
+         y -0.444...0.494 (1.75 tan 15 deg = 0.469 m either side), which holds the base, both
+         arms' home poses and their scripted blockpush and reach episodes, and every
+         condition's block and goal, with about 2 cm to spare (tests/envs/test_render.py) -->
+    <camera name="workspace" pos="0.23 0.025 1.75" xyaxes="0 -1 0 1 0 0" fovy="30"/>
     <!-- a plane's third size is only the spacing of the grid it is drawn with: at 0.01 it was
          240 x 240 quads, which tripled the time of every CPU-rendered frame
          (benchmarks/render.py); it never collides (contype = conaffinity = 0) -->

@@ -29,7 +29,7 @@ from common.costs import Cost
 from common.envs import objectives
 from common.envs.model import ANCHOR, anchor_pose, build_model, joint_dofs, place_task
 from common.envs.points import PointRecorder
-from common.envs.render import Camera
+from common.envs.render import WORKSPACE_CAMERA, Camera
 from common.envs.robots import ROBOTS, RobotSpec
 from common.envs.state import JointState, TendonState
 from common.envs.tasks import PAIRS, TASKS, TEST_CONDITIONS, TRAIN_CONDITIONS, TaskSpec
@@ -89,6 +89,7 @@ class Env:
         self._anchor = (anchor.pos, anchor.quat)
         self._poses = tuple(anchor_pose(p) for p in self.task_spec.placements)
         self._camera = Camera(self.model)
+        self._state_scratch = mujoco.MjData(self.model)  # render_states' stored states
         self.reset(0)
 
     # -- layout -------------------------------------------------------------------------------
@@ -223,11 +224,15 @@ class Env:
 
     def set_state(self, x: np.ndarray) -> None:
         """Put the simulator in state ``x`` (for tendon3 this solves for the joint angles)."""
-        x = self._checked(x, self.dX, "state")
-        self.data.qpos[self._obj_qadr] = x[self.env_slice.start : self._obj_pos_end]
-        self.data.qvel[self._obj_dadr] = x[self._obj_pos_end :]
-        self.agent.write(self.model, self.data, x[self.agent_slice])
+        self._write_state(self.data, self._checked(x, self.dX, "state"))
         mujoco.mj_step1(self.model, self.data)
+
+    def _write_state(self, data: mujoco.MjData, x: np.ndarray) -> None:
+        """Write ``x`` into ``data``'s qpos and qvel (tendon3: Newton from ``data``'s joint
+        angles); nothing derived is computed."""
+        data.qpos[self._obj_qadr] = x[self.env_slice.start : self._obj_pos_end]
+        data.qvel[self._obj_dadr] = x[self._obj_pos_end :]
+        self.agent.write(self.model, data, x[self.agent_slice])
 
     @staticmethod
     def _checked(v: np.ndarray, n: int, what: str) -> np.ndarray:
@@ -341,6 +346,37 @@ class Env:
     def render(self, width: int = 64, height: int = 64, camera: str = "top") -> np.ndarray:
         """``[height, width, 3]`` uint8 image of the current state (offscreen)."""
         return self._camera.render(self.data.qpos, self.data.qvel, width, height, camera)
+
+    def render_states(self, X: np.ndarray, condition: int, width: int = 64, height: int = 64,
+                      camera: str = WORKSPACE_CAMERA) -> np.ndarray:
+        """``[N, height, width, 3]`` uint8 images of stored states ``X`` ``[N, dX]`` of
+        ``condition`` (a trajectory's ``X`` and ``condition``), so that cached episodes can be
+        rendered later: the same pixels as :meth:`render` live in those states.
+
+        The condition places the task's objects (the anchor is part of the model, not of
+        ``x``): it is set for the call and put back, and the states go through a scratch
+        ``MjData``, so the current episode is untouched. tendon3's joint angles are solved
+        from each state's tendon lengths, starting from the home pose every time (the same
+        frame for the same state, whatever was rendered before)."""
+        X = np.asarray(X, dtype=float)
+        if X.ndim != 2 or X.shape[1] != self.dX:
+            raise ValueError(f"states must have shape (N, {self.dX}), got {X.shape}")
+        if not np.isfinite(X).all():
+            raise ValueError("states must be finite")
+        condition = self._check_condition(condition)
+        scratch = self._state_scratch
+        frames = np.empty((len(X), height, width, 3), dtype=np.uint8)
+        pos, quat = self._anchor
+        kept = pos.copy(), quat.copy()
+        pos[:], quat[:] = self._poses[condition]
+        try:
+            for x, frame in zip(X, frames, strict=True):
+                scratch.qpos[self._robot_qadr] = self.robot_spec.home
+                self._write_state(scratch, x)
+                self._camera.render(scratch.qpos, scratch.qvel, width, height, camera, out=frame)
+        finally:
+            pos[:], quat[:] = kept
+        return frames
 
 
 def _linear_terms(K: np.ndarray, k: np.ndarray, offsets: np.ndarray, T: int, dU: int,
