@@ -2,9 +2,11 @@
 
 Every embedding method ends up as one of these on each side (after the `Normalizer`): a linear
 projection (random, CCA, UMA, identity, none), an MLP (the paper's f and g, direct mapping), a
-kernel expansion over a training subsample (kernel CCA), or an ensemble of several fits of one
-method. Weights are float64 numpy arrays; the
-forward casts them to the input tensor's dtype, so float64 inputs give float64 Jacobians.
+kernel expansion over a training subsample (kernel CCA), a convolutional net ending in a
+spatial softmax (the paper's f = g on camera frames, §5.4), or an ensemble of several fits of
+one method. Weights are float64 numpy arrays; the
+forward casts them to the input tensor's dtype, so float64 inputs give float64 Jacobians (the
+conv map computes a float64 input in float32, for speed, and returns float64).
 """
 
 from __future__ import annotations
@@ -160,13 +162,145 @@ class KernelMap:
     def meta(self) -> Meta:
         return {"kernel": self.spec.kind, "gamma": self.spec.gamma, "coef0": self.spec.coef0}
 
+    def linear_equivalent(self) -> LinearMap:
+        """The same map as ``x W + b`` (a linear kernel only): [d, k] weights instead of the
+        [n, d] basis, far smaller where d is large (pixels)."""
+        if self.spec.kind != "linear":
+            raise ValueError(f"only a linear kernel's map is linear, not a {self.spec.kind!r} one")
+        ones = self.coef.sum(0)
+        W = self.basis.T @ self.coef - np.outer(self.basis.mean(0), ones)
+        return LinearMap(W, self.all_mean * ones - self.col_mean @ self.coef)
+
+
+def spatial_softmax(h: torch.Tensor) -> torch.Tensor:
+    """Feature points of maps ``h [N, K, H, W]``: each channel's softmax over its positions, and
+    the expected (x, y) under it, x the column and y the row coordinate of the cells' centres
+    in image units, in (−0.5, 0.5) (−0.5: the left / top edge). Returns ``[N, 2K]`` as
+    (x_0, y_0, x_1, y_1, ...)."""
+    n, k, rows, cols = h.shape
+    p = torch.softmax(h.reshape(n, k, rows * cols), dim=-1).reshape(n, k, rows, cols)
+    xs = (torch.arange(cols, dtype=h.dtype, device=h.device) + 0.5) / cols - 0.5
+    ys = (torch.arange(rows, dtype=h.dtype, device=h.device) + 0.5) / rows - 0.5
+    ex = (p.sum(2) * xs).sum(-1)
+    ey = (p.sum(3) * ys).sum(-1)
+    return torch.stack([ex, ey], dim=-1).reshape(n, 2 * k)
+
+
+def conv_forward(weights: Sequence[torch.Tensor], biases: Sequence[torch.Tensor],
+                 gains: Sequence[torch.Tensor], shifts: Sequence[torch.Tensor],
+                 x: torch.Tensor, height: int, width: int, stride: int) -> torch.Tensor:
+    """Normalised frames ``x [..., height·width·3]`` (row-major H, W, C) → feature points
+    ``[..., 2K]``: 'same'-padded convolutions (the first with `stride`), each but the last
+    followed by a layer norm over (C, H, W) with per-channel gain and shift, and a ReLU; then
+    :func:`spatial_softmax`. Shared by training and inference."""
+    lead = x.shape[:-1]
+    h = x.reshape(-1, height, width, 3).permute(0, 3, 1, 2)
+    last = len(weights) - 1
+    for i, (w, b) in enumerate(zip(weights, biases, strict=True)):
+        h = torch.nn.functional.conv2d(h, w, b, stride=stride if i == 0 else 1,
+                                       padding=w.shape[-1] // 2)
+        if i < last:
+            h = torch.relu(torch.nn.functional.group_norm(h, 1, gains[i], shifts[i]))
+    return spatial_softmax(h).reshape(*lead, -1)
+
+
+def init_conv(channels: Sequence[int], kernel_size: int, generator: torch.Generator
+              ) -> tuple[list[torch.Tensor], ...]:
+    """Weights ``[out, in, k, k]`` and biases Uniform(±1/√fan_in) (PyTorch's Conv2d default),
+    layer-norm gains 1 and shifts 0 for every layer but the last; float32, trainable."""
+    weights, biases = [], []
+    for c_in, c_out in zip(channels[:-1], channels[1:], strict=True):
+        bound = 1.0 / np.sqrt(c_in * kernel_size * kernel_size)
+        shape = (c_out, c_in, kernel_size, kernel_size)
+        weights.append(((torch.rand(shape, generator=generator) * 2 - 1) * bound).requires_grad_())
+        biases.append(((torch.rand(c_out, generator=generator) * 2 - 1) * bound).requires_grad_())
+    gains = [torch.ones(c).requires_grad_() for c in channels[1:-1]]
+    shifts = [torch.zeros(c).requires_grad_() for c in channels[1:-1]]
+    return weights, biases, gains, shifts
+
+
+@dataclass(frozen=True, eq=False)
+class ConvMap:
+    """Camera frame → feature points (:func:`conv_forward`): the input is a normalised frame
+    flattened row-major as ``[..., height·width·3]``, the output the expected (x, y) image
+    coordinates of each last-layer channel, 2K features in (−0.5, 0.5). weights[i] is
+    ``[out, in, k, k]``; gains and shifts are the layer norms' (one fewer than the layers)."""
+
+    weights: tuple[np.ndarray, ...]
+    biases: tuple[np.ndarray, ...]
+    gains: tuple[np.ndarray, ...]
+    shifts: tuple[np.ndarray, ...]
+    height: int
+    width: int
+    stride: int = 1
+    kind = "conv"
+
+    def __post_init__(self) -> None:
+        n = len(self.weights)
+        if n < 1 or len(self.biases) != n or len(self.gains) != n - 1 or len(self.shifts) != n - 1:
+            raise ValueError(f"a conv map of {n} layers needs {n} biases and {n - 1} gains and "
+                             f"shifts, got {len(self.biases)}, {len(self.gains)}, "
+                             f"{len(self.shifts)}")
+        if self.weights[0].shape[1] != 3 or self.height < 1 or self.width < 1 or self.stride < 1:
+            raise ValueError(f"need RGB input, a positive image size and stride: "
+                             f"{self.weights[0].shape}, {self.height}×{self.width}, "
+                             f"stride {self.stride}")
+
+    @staticmethod
+    def from_tensors(weights: Sequence[torch.Tensor], biases: Sequence[torch.Tensor],
+                     gains: Sequence[torch.Tensor], shifts: Sequence[torch.Tensor],
+                     height: int, width: int, stride: int) -> ConvMap:
+        as_np = lambda ts: tuple(t.detach().double().numpy().copy() for t in ts)  # noqa: E731
+        return ConvMap(as_np(weights), as_np(biases), as_np(gains), as_np(shifts), height, width,
+                       stride)
+
+    @property
+    def in_dim(self) -> int:
+        return self.height * self.width * 3
+
+    @property
+    def out_dim(self) -> int:
+        return 2 * int(self.weights[-1].shape[0])
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Feature points of frames ``x [..., H·W·3]`` in x's dtype, computed in float32 for a
+        float64 x: CPU convolutions in float64 are about 14 times slower (10 against 0.7 ms a
+        64 px frame), and float32 rounding of points in (−0.5, 0.5) is ~1e-7 (differentiable
+        through the casts)."""
+        z = x.to(torch.float32) if x.dtype == torch.float64 else x
+        cast = lambda arrays: [_t(a, z) for a in arrays]  # noqa: E731
+        return conv_forward(cast(self.weights), cast(self.biases), cast(self.gains),
+                            cast(self.shifts), z, self.height, self.width, self.stride).to(x.dtype)
+
+    def jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Features ``[B, 2K]`` and Jacobians ``[B, 2K, H·W·3]`` by reverse-mode autograd, one
+        frame at a time (2K backward passes each; the image transfer cost is quadratic in the
+        feature points themselves and does not need them)."""
+        xt = torch.as_tensor(x, dtype=torch.float64)
+        ys, Js = [], []
+        for row in xt:
+            ys.append(self.forward(row).detach().numpy())
+            Js.append(torch.autograd.functional.jacobian(self.forward, row).numpy())
+        return np.stack(ys), np.stack(Js)
+
+    def to_params(self) -> dict[str, np.ndarray]:
+        out = {f"W{i}": w for i, w in enumerate(self.weights)}
+        out.update({f"b{i}": b for i, b in enumerate(self.biases)})
+        out.update({f"gain{i}": g for i, g in enumerate(self.gains)})
+        out.update({f"shift{i}": s for i, s in enumerate(self.shifts)})
+        return out
+
+    def meta(self) -> Meta:
+        return {"layers": len(self.weights), "height": self.height, "width": self.width,
+                "stride": self.stride}
+
 
 @dataclass(frozen=True, eq=False)
 class EnsembleMap:
     """K maps as one: their features side by side, divided by √K, so that ½‖g − f‖² in this
     space is the mean of the members' ½‖g_k − f_k‖² (and K = 1 is the member itself)."""
 
-    members: tuple[LinearMap | MLPMap | KernelMap, ...]
+    members: tuple[LinearMap | MLPMap | KernelMap | ConvMap, ...]
     kind = "ensemble"
 
     def __post_init__(self) -> None:
@@ -200,7 +334,7 @@ class EnsembleMap:
         return out
 
 
-FeatureMap = LinearMap | MLPMap | KernelMap | EnsembleMap
+FeatureMap = LinearMap | MLPMap | KernelMap | ConvMap | EnsembleMap
 
 
 def _member(i: int, mapping: dict) -> dict:
@@ -228,4 +362,11 @@ def map_from_params(kind: str, params: dict[str, np.ndarray], meta: Meta) -> Fea
     if kind == "kernel":
         spec = KernelSpec(str(meta["kernel"]), float(meta["gamma"]), float(meta["coef0"]))
         return KernelMap(p["basis"], p["coef"], p["col_mean"], float(p["all_mean"][0]), spec)
+    if kind == "conv":
+        n = int(meta["layers"])
+        if not 1 <= n <= 16:
+            raise ValueError(f"a conv map of {n} layers")
+        pick = lambda name, m: tuple(p[f"{name}{i}"] for i in range(m))  # noqa: E731
+        return ConvMap(pick("W", n), pick("b", n), pick("gain", n - 1), pick("shift", n - 1),
+                       int(meta["height"]), int(meta["width"]), int(meta["stride"]))
     raise ValueError(f"unknown feature map kind {kind!r}")
