@@ -18,6 +18,14 @@ from common.embedding.cca import CCAConfig, fit_cca
 from common.embedding.data import ProxyData
 from common.embedding.embedding import Embedding, FitResult, MappedEmbedding
 from common.embedding.ifs import IFSConfig, fit_ifs
+from common.embedding.images import (
+    ImageIFSConfig,
+    check_frames,
+    compact,
+    fit_image_ifs,
+    image_config,
+    pixel_normalizer,
+)
 from common.embedding.kcca import KCCAConfig, fit_kcca
 from common.embedding.maps import EnsembleMap
 from common.embedding.normalize import DEFAULT_STD_FLOOR, Normalizer
@@ -42,17 +50,29 @@ class EmbeddingConfig:
         relative to the positions' (1: every dimension at unit variance; ``Normalizer.fit``).
     members: how many fits of the method, with different seeds, make the embedding; more than
         one gives an ensemble whose transfer cost is the mean of the members' (EnsembleMap).
+    image: (height, width) when each robot's "state" is a camera frame (the image variant,
+        paper §5.4, :mod:`common.embedding.images`): every state is a uint8 RGB frame
+        [height, width, 3] flattened row-major to height·width·3 floats in 0–255, both robots'
+        of this size. Both sides are then normalised by the constant pixel scaling to [−1, 1]
+        (not `Normalizer.fit`: std_floor and velocity_weight are unused); `ifs` fits one conv
+        net f = g with feature points (`image_ifs`); `random`, `cca` and `kcca-linear` work on
+        the normalised pixels with, where their configs leave it None, as many features as
+        the points (2·image_ifs.points) and CCA on 128 principal components per robot; `none`
+        as ever; the other built-in methods refuse. None (the default): agent states.
+    image_ifs: the image variant's settings of `ifs` (used only with `image`).
     """
 
     std_floor: float = DEFAULT_STD_FLOOR
     velocity_weight: float = 1.0
     members: int = 1
+    image: tuple[int, int] | None = None
     ifs: IFSConfig = field(default_factory=IFSConfig)
     cca: CCAConfig = field(default_factory=CCAConfig)
     kcca: KCCAConfig = field(default_factory=KCCAConfig)
     uma: UMAConfig = field(default_factory=UMAConfig)
     direct: DirectConfig = field(default_factory=DirectConfig)
     random: RandomConfig = field(default_factory=RandomConfig)
+    image_ifs: ImageIFSConfig = field(default_factory=ImageIFSConfig)
 
 
 Norms = tuple[Normalizer, Normalizer]
@@ -67,18 +87,25 @@ def fit_embedding_logged(method: str, data: ProxyData, pairing: Pairing | None =
     """Fit `method` (one of METHODS) and return the embedding with its logs and final pairing.
 
     `pairing` defaults to the time pairing over all proxy tasks. Normalisation is fitted on all
-    proxy states of each robot, paired or not.
+    proxy states of each robot, paired or not (with `config.image`: the fixed pixel scaling).
     """
     cfg = config or EmbeddingConfig()
     if cfg.members < 1:
         raise ValueError(f"members must be >= 1, got {cfg.members}")
     pairing = pairing if pairing is not None else time_pairing(data)
-    norms = (Normalizer.fit(data.source_states(), cfg.std_floor, cfg.velocity_weight),
-             Normalizer.fit(data.target_states(), cfg.std_floor, cfg.velocity_weight))
+    if cfg.image is not None:
+        check_frames(data, cfg.image)
+        cfg = image_config(cfg, method)
+        norms = (pixel_normalizer(data.source_dim), pixel_normalizer(data.target_dim))
+    else:
+        norms = (Normalizer.fit(data.source_states(), cfg.std_floor, cfg.velocity_weight),
+                 Normalizer.fit(data.target_states(), cfg.std_floor, cfg.velocity_weight))
     if cfg.members == 1 or method == "none":
-        return _fit_one(method, data, pairing, cfg, seed, norms)
-    return ensemble([_fit_one(method, data, pairing, cfg, seed + MEMBER_SEED_STRIDE * k, norms)
-                     for k in range(cfg.members)])
+        fit = _fit_one(method, data, pairing, cfg, seed, norms)
+    else:
+        fit = ensemble([_fit_one(method, data, pairing, cfg, seed + MEMBER_SEED_STRIDE * k, norms)
+                        for k in range(cfg.members)])
+    return fit if cfg.image is None else compact(fit, cfg.image)
 
 
 def fit_embedding_em(method: str, data: ProxyData, pairing: Pairing | None = None,
@@ -136,6 +163,8 @@ assert tuple(_BUILT_IN) == METHODS
 
 def _fit_one(method: str, data: ProxyData, pairing: Pairing, cfg: EmbeddingConfig, seed: int,
              norms: Norms) -> FitResult:
+    if cfg.image is not None and method == "ifs":
+        return fit_image_ifs(data, pairing, cfg.image_ifs, seed, norms, cfg.image)
     fit = _BUILT_IN.get(method) or REGISTERED.get(method)
     if fit is None:
         raise ValueError(f"unknown embedding method {method!r}; choose one of {method_names()}")
