@@ -74,3 +74,11 @@ def ridge_probe(feat_train: np.ndarray, y_train: np.ndarray, feat_test: np.ndarr
     sst = ((y_test - y_test.mean(0)) ** 2).sum(0)
     r2 = float(np.mean(1.0 - (err ** 2).sum(0) / np.maximum(sst, 1e-300)))
     return ProbeResult(float(np.sqrt((err ** 2).mean())), r2)
+
+
+def probe_r2(train_features: np.ndarray, train_targets: np.ndarray, test_features: np.ndarray,
+             test_targets: np.ndarray, ridge: float = 1e-3) -> float:
+    """Held-out R² (averaged over the targets' dimensions) of :func:`ridge_probe` from features
+    to a quantity, e.g. the end-effector position from an image embedding's feature points:
+    near 1 when the features carry it linearly, near 0 (or below) when they do not."""
+    return ridge_probe(train_features, train_targets, test_features, test_targets, ridge).r2
