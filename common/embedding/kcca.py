@@ -73,8 +73,11 @@ class _Side:
 
 
 def _spec(kind: str, z: np.ndarray, cfg: KCCAConfig) -> KernelSpec:
-    gamma = cfg.gamma if cfg.gamma is not None else median_gamma(z)
-    return KernelSpec(kind, gamma if kind == "rbf" else 1.0, cfg.coef0)
+    """The kernel; the median heuristic only for an RBF kernel's unset width (the others have
+    none, and its [n, n, d] differences do not fit in memory for pixels)."""
+    if kind != "rbf":
+        return KernelSpec(kind, 1.0, cfg.coef0)
+    return KernelSpec(kind, cfg.gamma if cfg.gamma is not None else median_gamma(z), cfg.coef0)
 
 
 def fit_kcca(kind: str, data: ProxyData, pairing: Pairing, cfg: KCCAConfig, seed: int,

@@ -151,6 +151,18 @@ def test_pixel_baselines_give_as_many_features_as_points(data, method):
     assert np.allclose(back.g(frames), emb.g(frames))
 
 
+def test_linear_kcca_needs_no_kernel_width(data, monkeypatch):
+    """The RBF width's median heuristic forms [n, n, D] differences (33 GB for 600 frames of
+    64×64): linear kCCA must not call it."""
+    import common.embedding.kcca as kcca
+
+    def refuse(_z):
+        raise AssertionError("median_gamma called")
+    monkeypatch.setattr(kcca, "median_gamma", refuse)
+    emb = fit_embedding_logged("kcca-linear", data[0], config=EmbeddingConfig(image=(H, W)))
+    assert emb.embedding.feature_dim == 2 * ImageIFSConfig().points
+
+
 def test_linear_kcca_on_frames_keeps_its_features(data):
     """The [D, k] form of the linear kernel map is the same map as the kernel expansion."""
     from common.embedding.kcca import fit_kcca
