@@ -47,6 +47,7 @@ _EXPORTS = {
     "dtw_pairing": "dtw",
     "dtw_repair": "pairing",
     "embedding_from_params": "embedding",
+    "feature_cost": "transfer",
     "feature_spread": "diagnostics",
     "fit_embedding": "factory",
     "fit_embedding_em": "factory",

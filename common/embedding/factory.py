@@ -5,7 +5,7 @@ methods' names and the registry that adds one (`register_method`: docs/extending
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from common.embedding.baselines import (
     DirectConfig,
@@ -19,11 +19,12 @@ from common.embedding.data import ProxyData
 from common.embedding.embedding import Embedding, FitResult, MappedEmbedding
 from common.embedding.ifs import IFSConfig, fit_ifs
 from common.embedding.images import (
+    DEFAULT_PCA_DIM,
+    IMAGE_METHODS,
     ImageIFSConfig,
     check_frames,
     compact,
     fit_image_ifs,
-    image_config,
     pixel_normalizer,
 )
 from common.embedding.kcca import KCCAConfig, fit_kcca
@@ -73,6 +74,24 @@ class EmbeddingConfig:
     direct: DirectConfig = field(default_factory=DirectConfig)
     random: RandomConfig = field(default_factory=RandomConfig)
     image_ifs: ImageIFSConfig = field(default_factory=ImageIFSConfig)
+
+
+def image_config(cfg: EmbeddingConfig, method: str) -> EmbeddingConfig:
+    """`cfg` (an EmbeddingConfig with `image` set) with the pixel baselines' unset sizes filled
+    in: 2K features (as many as the feature points), and CCA on DEFAULT_PCA_DIM principal
+    components per robot. Raises ValueError for a built-in method that does not fit on
+    frames."""
+    if method in METHODS and method not in IMAGE_METHODS:
+        raise ValueError(f"method {method!r} does not fit on images; choose one of "
+                         f"{IMAGE_METHODS}")
+    k = cfg.image_ifs.feature_dim
+
+    def fill(sub, **values):
+        return replace(sub, **{name: value for name, value in values.items()
+                                if getattr(sub, name) is None})
+    return replace(cfg, random=fill(cfg.random, feature_dim=k),
+                   cca=fill(cfg.cca, feature_dim=k, pca_dim=DEFAULT_PCA_DIM),
+                   kcca=fill(cfg.kcca, feature_dim=k))
 
 
 Norms = tuple[Normalizer, Normalizer]

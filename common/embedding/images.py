@@ -17,14 +17,13 @@ We weigh them w_sim = 1 (ImageIFSConfig): on synthetic 48×48 frames of a 3- and
 0.41, the source's end-effector probe read through g: R² 0.68), 1 brought them together (0.027,
 R² 0.99) at a per-pixel error of 0.019, and 10 did about as well (0.021, R² 0.99) but
 reconstructed worse (0.029) from less spread points. The pixel baselines (random, CCA, linear
-kernel CCA) see the same normalised pixels; :func:`image_config` fills their sizes in.
+kernel CCA) see the same normalised pixels; ``factory.image_config`` fills their sizes in.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -42,7 +41,6 @@ from common.embedding.maps import (
 )
 from common.embedding.normalize import Normalizer
 from common.embedding.pairing import Pairing, mean_step_offset, paired_states
-from common.embedding.registry import METHODS
 from common.embedding.training import (
     AdamSchedule,
     EpochLog,
@@ -59,8 +57,6 @@ DEFAULT_PCA_DIM = 128
 """Principal components per robot that CCA on pixels works in (`CCAConfig.pca_dim`)."""
 KERNEL_SIZE = 5
 
-if TYPE_CHECKING:
-    from common.embedding.factory import EmbeddingConfig
 
 
 @dataclass(frozen=True)
@@ -116,24 +112,6 @@ def check_frames(data: ProxyData, image: tuple[int, int]) -> None:
     if data.source_dim != dim or data.target_dim != dim:
         raise ValueError(f"image {height}×{width} needs {dim} entries per state (H·W·3), got "
                          f"{data.source_dim} (source) and {data.target_dim} (target)")
-
-
-def image_config(cfg: EmbeddingConfig, method: str) -> EmbeddingConfig:
-    """`cfg` (an EmbeddingConfig with `image` set) with the pixel baselines' unset sizes filled
-    in: 2K features (as many as the feature points), and CCA on DEFAULT_PCA_DIM principal
-    components per robot. Raises ValueError for a built-in method that does not fit on
-    frames."""
-    if method in METHODS and method not in IMAGE_METHODS:
-        raise ValueError(f"method {method!r} does not fit on images; choose one of "
-                         f"{IMAGE_METHODS}")
-    k = cfg.image_ifs.feature_dim
-
-    def fill(sub, **values):
-        return dataclasses.replace(sub, **{name: value for name, value in values.items()
-                                           if getattr(sub, name) is None})
-    return dataclasses.replace(cfg, random=fill(cfg.random, feature_dim=k),
-                               cca=fill(cfg.cca, feature_dim=k, pca_dim=DEFAULT_PCA_DIM),
-                               kcca=fill(cfg.kcca, feature_dim=k))
 
 
 def compact(fit: FitResult, image: tuple[int, int]) -> FitResult:

@@ -12,7 +12,13 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from common.costs import JacobianResidual, L1L2Cost, TorchResidual, batched_jacobian
+from common.costs import (
+    JacobianResidual,
+    L1L2Cost,
+    StateResidual,
+    TorchResidual,
+    batched_jacobian,
+)
 from common.embedding.data import TrajKey
 from common.embedding.embedding import Embedding
 
@@ -51,6 +57,14 @@ def transfer_cost(emb: Embedding, fbar: np.ndarray, state_index: StateIndex,
     if hasattr(emb, "g_jacobian"):  # exact numpy Jacobians (every built-in method)
         return L1L2Cost(JacobianResidual(emb.g_jacobian, fbar, index), wp=weight)
     return L1L2Cost(TorchResidual(emb.g_torch, fbar, index), wp=weight)
+
+
+def feature_cost(fbar: np.ndarray, feature_index: slice, weight: float = 1.0) -> L1L2Cost:
+    """The transfer cost l_t = ½ weight ‖x_t[feature_index] − f̄_t‖² when the features are part
+    of the iLQG state (the image experiment: g of each step's frame, appended to the robot's
+    state): exactly quadratic, its expansion exact."""
+    indices = tuple(range(feature_index.start, feature_index.stop))
+    return L1L2Cost(StateResidual(indices, np.asarray(fbar, dtype=np.float64)), wp=weight)
 
 
 def g_and_jacobian(emb: Embedding, s_T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -1,8 +1,11 @@
-"""The paper's two transfer experiments and the options of one run, shared by the in-process
+"""The paper's transfer experiments and the options of one run, shared by the in-process
 runner and the services (which learn exactly the same skills and embeddings).
 
-    button: arm3 → arm4, proxies reach / push / peg, test skill ``button``.
-    pull:   arm3 → tendon3, proxy reach, test skill ``pull``; the transfer weight decays.
+    button:     arm3 → arm4, proxies reach / push / peg, test skill ``button``.
+    pull:       arm3 → tendon3, proxy reach, test skill ``pull``; the transfer weight decays.
+    push-image: arm3 → arm4, proxy reach, test skill ``blockpush``, seen through a camera: the
+                embedding maps frames to feature points (paper §5.4).
+    push-state: the same transfer with the state embedding (what the camera costs).
 """
 
 from __future__ import annotations
@@ -20,9 +23,16 @@ from common.embedding.registry import (
     method_names,
 )
 from common.embedding.registry import METHODS as EMBEDDING_METHODS
-from common.envs import PAIRS, ROBOTS, Env, make_env
-from common.names import check_new_name
+from common.envs import Env, make_env
 from common.run.checks import at_least, fraction, positive, rule, writable_dir
+from common.run.experiments import (
+    DYNAMICS_PRIORS,
+    EXPERIMENTS,
+    INIT_POLICIES,
+    AlphaSchedule,
+    ExperimentSpec,
+    register_experiment,
+)
 from common.run.options import Options, add_options, check_fields, option
 from common.run.plugins import PLUGINS_HELP, add_plugin_args, load_plugins, plugins_in_argv
 from common.trajopt.algorithm import ILQGConfig, check_keep_solved_from
@@ -35,75 +45,6 @@ NO_EMBEDDING = ("none", "shaped")
 """The methods whose target uses no embedding and no source demonstration (the sparse cost
 alone; the shaped cost)."""
 TRANSFER_SCALES = ("unit", "raw")
-DYNAMICS_PRIORS = ("fresh", "proxies")
-"""The target's dynamics prior before its first samples: ``fresh`` (empty, GPS's) or
-``proxies``, the GMM pre-filled with the target robot's own proxy-skill demos
-(:func:`common.run.pipeline.prefill_prior`), for every method alike."""
-INIT_POLICIES = ("pd", "decoded")
-"""The target's initial policy: ``pd`` holds its initial pose (GPS's initialisation);
-``decoded`` tracks the agent states that g read backwards gives for the source's feature
-targets (:func:`common.embedding.decode_states`), for every method with a transfer term."""
-
-
-@dataclass(frozen=True)
-class AlphaSchedule:
-    """The transfer weight α per target iteration: ``alpha`` before iteration ``decay_from``
-    (0-based), ``late_alpha`` from then on (``None``: no decay)."""
-
-    alpha: float = 1.0
-    late_alpha: float | None = None
-    decay_from: int = 8
-
-    def at(self, iteration: int) -> float:
-        if self.late_alpha is not None and iteration >= self.decay_from:
-            return self.late_alpha
-        return self.alpha
-
-
-@dataclass(frozen=True)
-class ExperimentSpec:
-    """Which robots, which proxy skills, which test skill, the default transfer weight,
-    whether the target's iLQG rejects updates that made its fitted cost worse, its KL step,
-    its initial policy (``INIT_POLICIES``) and that policy's gain factor on the robot's PD
-    gains, its dynamics prior (``DYNAMICS_PRIORS``), and by default how many fits of the
-    embedding make the run's ensemble, how loud the velocities are in the embedding's input
-    (``EmbeddingConfig.velocity_weight``) and how many target iterations a run takes when the
-    command line does not say (``run_local.py``, the services and the sweeps alike)."""
-
-    name: str
-    source_robot: str
-    target_robot: str
-    proxies: tuple[str, ...]
-    test_task: str
-    alpha: AlphaSchedule
-    reject_worse: bool = False
-    kl_step: float = 1.0
-    embedding_members: int = 1
-    velocity_weight: float = 1.0
-    iterations: int = 10
-    init_policy: str = "pd"
-    init_gain: float = 1.0
-    dynamics_prior: str = "fresh"
-
-
-EXPERIMENTS = {
-    # button's KL step was chosen on tuning seeds 100-109 (docs/results/button-target-variants),
-    # its decoded start with three times the PD gains on seeds 100-119 (results/learn-faster)
-    "button": ExperimentSpec("button", "arm3", "arm4", ("reach", "push", "peg"), "button",
-                             AlphaSchedule(1.0), kl_step=2.0, iterations=15,
-                             init_policy="decoded", init_gain=3.0),
-    # pull's schedule and reject_worse were chosen on tuning seeds 100-103 and 105
-    # (docs/results/pull-alpha-tuning), its three embedding members on seeds 100-103 and
-    # 105-119 (docs/results/pull-target-variants), its velocity weight on seeds 100-103 and
-    # 105-119 (docs/results/velocity-weight: 0.3, then 0.1), its decoded start with the PD
-    # gains on seeds 100-119 (docs/results/learn-faster)
-    "pull": ExperimentSpec("pull", "arm3", "tendon3", ("reach",), "pull",
-                           AlphaSchedule(10.0, late_alpha=5.0, decay_from=12), reject_worse=True,
-                           embedding_members=3, velocity_weight=0.1, iterations=20,
-                           init_policy="decoded", init_gain=1.0),
-}
-
-
 def method_choices() -> tuple[str, ...]:
     """Every method a run may name: the embedding methods known now (built-in and
     registered: ``common.embedding.register_method``) and ``shaped``."""
@@ -128,33 +69,6 @@ EXPERIMENT_CHOICES = LiveChoices(lambda: EXPERIMENTS)
 METHOD_CHOICES = LiveChoices(method_choices)
 
 
-def register_experiment(spec: ExperimentSpec) -> None:
-    """Add ``spec`` to :data:`EXPERIMENTS` (a plugin's way to a new experiment:
-    docs/extending.md). Raises ValueError if the name is taken or a robot cannot do one of
-    its tasks (register those first: :mod:`common.envs.registry`)."""
-    check_new_name("experiment", spec.name, EXPERIMENTS)
-    if not spec.proxies or spec.test_task in spec.proxies:
-        raise ValueError(f"experiment {spec.name!r}: needs proxy tasks, and its test task "
-                         f"{spec.test_task!r} not among them")
-    for robot in (spec.source_robot, spec.target_robot):
-        if robot not in ROBOTS:
-            raise ValueError(f"experiment {spec.name!r}: unknown robot {robot!r}")
-        for task in (*spec.proxies, spec.test_task):
-            if (robot, task) not in PAIRS:
-                raise ValueError(f"experiment {spec.name!r}: {robot} does not do {task!r} "
-                                 "(register the task for it first)")
-    if spec.alpha.alpha <= 0 or spec.kl_step <= 0 or spec.embedding_members < 1:
-        raise ValueError(f"experiment {spec.name!r}: needs alpha > 0, kl_step > 0 and "
-                         "embedding_members >= 1")
-    check_velocity_weight(spec.velocity_weight)
-    if spec.init_policy not in INIT_POLICIES or spec.init_gain <= 0 or \
-            spec.dynamics_prior not in DYNAMICS_PRIORS:
-        raise ValueError(f"experiment {spec.name!r}: init_policy must be one of "
-                         f"{', '.join(INIT_POLICIES)}, init_gain > 0 and dynamics_prior one "
-                         f"of {', '.join(DYNAMICS_PRIORS)}")
-    EXPERIMENTS[spec.name] = spec
-
-
 def _band(text: str) -> int | None:
     return None if text.lower() == "none" else int(text)
 
@@ -168,7 +82,8 @@ class RunConfig:
     its help declared here once."""
 
     experiment: str = option("button", "which experiment (button: arm3 → arm4; pull: arm3 → "
-                             "tendon3).", choices=EXPERIMENT_CHOICES)
+                             "tendon3; push-image: arm3 → arm4 through a camera; push-state: "
+                             "the same with states).", choices=EXPERIMENT_CHOICES)
     method: str = option("ifs", "transfer method: ifs is the paper's; none learns from the "
                          "sparse cost alone; shaped trains the target on the shaped cost (an "
                          "upper bound).", choices=METHOD_CHOICES)
@@ -259,6 +174,10 @@ class RunConfig:
         "proxies pre-fills its Gaussian mixture with the target robot's own proxy-skill demos "
         "(the same robot's dynamics, the test task's object at rest), for every method alike.",
         choices=DYNAMICS_PRIORS, default_text=lambda: _per_experiment("dynamics_prior", "s"))
+    image_size: int | None = option(
+        None, "side in pixels of the square camera frames of an image experiment (push-image; "
+        "small sizes make quick tests). A state experiment has none.", metavar="PX",
+        default_text=lambda: _per_experiment_image(), check=at_least(4))
     plugins: tuple[str, ...] = option((), PLUGINS_HELP, metavar="MODULE_OR_FILE")
     out: Path = option(Path("runs/latest"), "output folder for results.json and curve.png.",
                        metavar="DIR", check=writable_dir)
@@ -279,6 +198,14 @@ class RunConfig:
             _choose("dynamics prior", self.dynamics_prior, DYNAMICS_PRIORS)
         for p in self.proxies or ():
             _choose("proxy", p, self.spec.proxies)
+        if self.image_size is not None and self.spec.image_size is None:
+            raise ValueError(f"--image-size: experiment {self.experiment!r} sees states, "
+                             "not images")
+        if self.frame_size is not None and (self.init_policy == "decoded"
+                                            or self.dynamics_prior == "proxies"):
+            raise ValueError("an image experiment starts from pd with a fresh dynamics prior: "
+                             "g of a frame has no Jacobian in the state to decode through, "
+                             "and the proxies' demos carry no feature points")
         check_fields(self)   # each option's declared check: the command line's rules
 
     @property
@@ -324,6 +251,13 @@ class RunConfig:
         return self.spec.init_gain if self.init_gain is None else self.init_gain
 
     @property
+    def frame_size(self) -> tuple[int, int] | None:
+        """The camera frames' ``(height, width)`` of an image experiment (the option, else the
+        experiment's), None for a state experiment."""
+        side = self.image_size or self.spec.image_size
+        return None if side is None else (side, side)
+
+    @property
     def canonical_directions(self) -> int | None:
         """``cca_dim`` where the method reads it (CANONICAL_METHODS and methods registered
         ``reads_cca_dim``), else None: a run of another method is the same run whatever
@@ -365,7 +299,7 @@ TARGET_OPTIONS = ("alpha", "late_alpha", "decay_from", "transfer_scale", "keep_s
 """The target's options (the transfer weight's schedule, the optimiser, its initial policy
 and dynamics prior), shared likewise."""
 EMBEDDING_OPTIONS = ("dtw_band", "dtw_min_gain", "embedding_members", "velocity_weight",
-                     "cca_dim", "embedding_holdout")
+                     "cca_dim", "embedding_holdout", "image_size")
 """The embedding's options, shared likewise."""
 RUN_GROUPS = (("what to run", ("experiment", "method", "alignment", "proxies", "seed",
                                "iterations")),
@@ -378,6 +312,11 @@ def _per_experiment(name: str, form: str = "g") -> str:
     """An experiment-dependent default in words: "the experiment's: button 1, pull 3"."""
     return "the experiment's: " + ", ".join(f"{e.name} {getattr(e, name):{form}}"
                                             for e in EXPERIMENTS.values())
+
+
+def _per_experiment_image() -> str:
+    return "the experiment's: " + ", ".join(f"{e.name} {e.image_size}" for e in
+                                            EXPERIMENTS.values() if e.image_size is not None)
 
 
 def add_run_args(parser: argparse.ArgumentParser) -> None:

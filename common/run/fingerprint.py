@@ -15,8 +15,8 @@ from pathlib import Path
 _ROOT = Path(__file__).resolve().parents[2]
 SKILL_CODE = ("assets/*.xml", "common/envs/*.py", "common/trajopt/*.py", "common/costs.py",
               "common/trajectory.py", "common/run/skills.py")
-RUN_CODE = (*SKILL_CODE, "common/embedding/*.py", "common/run/pipeline.py",
-            "common/run/inproc.py", "common/run/experiment.py")
+RUN_CODE = (*SKILL_CODE, "common/embedding/*.py", "common/run/pipeline.py", "common/run/images.py",
+            "common/run/inproc.py", "common/run/experiment.py", "common/run/experiments.py")
 COMMAND_LINES = ("common/envs/demo.py",)
 """Modules under those patterns that only a command line runs (no skill or run imports them:
 tests/test_fingerprint.py checks it), left out of the hash so editing them keeps caches valid."""

@@ -26,6 +26,7 @@ from common.run.pipeline import (
     proxy_specs,
     run_results,
     source_test_skill,
+    target_env,
     target_optimizer,
 )
 from common.run.results import RunResults, save_results
@@ -82,11 +83,11 @@ def run_inproc(cfg: RunConfig, say: Callable[[str], None] = print,
             save_embedding(emb, cfg.out / EMBEDDING_FILE)
         except NotImplementedError as e:  # a diagnostic's embedding that has no arrays
             say(f"{EMBEDDING_FILE} not written: {e}")
-        fbars = all_feature_targets(emb, source_test)
-        quality = embedding_quality(emb, source, target).as_dict()
+        fbars = all_feature_targets(emb, source_test, cfg.frame_size)
+        quality = embedding_quality(emb, source, target, size=cfg.frame_size).as_dict()
         say("embedding on held-out proxy episodes: " + ", ".join(
             f"{k} {v:.3g}" for k, v in quality.items()))
-    env = cfg.make_env(spec.target_robot, spec.test_task)
+    env = target_env(cfg, emb)
     if target is None and cfg.target_prior == "proxies":   # a method without an embedding
         target = proxy_skills(cfg, spec.target_robot, say)
     opt = target_optimizer(cfg, env, emb, fbars, target)

@@ -27,6 +27,7 @@ from common.embedding import (
     ProxyData,
     TrajKey,
     decode_states,
+    feature_cost,
     fit_embedding_em,
     mean_source_features,
     mean_step_offset,
@@ -35,8 +36,10 @@ from common.embedding import (
 )
 from common.envs import make_env
 from common.envs.env import Env
+from common.envs.observed import ObservedEnv
 from common.run.embedding_cache import cached_fit, data_digest
 from common.run.experiment import RunConfig
+from common.run.images import flat, image_proxy_data, observed_env, render_demos
 from common.run.results import RunResults
 from common.run.skills import Skill, SkillSpec, learn_skill
 from common.trajopt.algorithm import ILQG, ConditionState, IterationLog, tracking_policy
@@ -99,7 +102,11 @@ def trajectory_keys(skills: Mapping[str, Skill]) -> dict[TrajKey, np.ndarray]:
 
 def proxy_data(cfg: RunConfig, source: Mapping[str, Skill], target: Mapping[str, Skill]
                ) -> ProxyData:
-    """The embedding learner's input: agent-state demos of both robots on the proxy tasks."""
+    """The embedding learner's input: agent-state demos of both robots on the proxy tasks
+    (an image experiment's: their frames, :func:`common.run.images.image_proxy_data`)."""
+    if cfg.frame_size is not None:
+        return image_proxy_data(source, target, cfg.frame_size, cfg.spec.source_robot,
+                                cfg.spec.target_robot)
     return ProxyData(trajectory_keys(source), trajectory_keys(target),
                      cfg.spec.source_robot, cfg.spec.target_robot)
 
@@ -123,7 +130,7 @@ def embedding_config(cfg: RunConfig) -> EmbeddingConfig:
     given."""
     base = EmbeddingConfig()
     ifs = IFSConfig(epochs=cfg.embedding_epochs, holdout=cfg.embedding_holdout)
-    config = replace(base, ifs=ifs,
+    config = replace(base, ifs=ifs, image=cfg.frame_size,
                      direct=replace(base.direct, epochs=cfg.embedding_epochs),
                      cca=replace(base.cca, feature_dim=cfg.canonical_directions),
                      kcca=replace(base.kcca, feature_dim=cfg.canonical_directions),
@@ -160,11 +167,13 @@ def learn_embedding(cfg: RunConfig, data: ProxyData, say: Say = _quiet) -> FitRe
     return fit
 
 
-def feature_targets(emb: Embedding, source_test: Skill, condition: int) -> np.ndarray:
+def feature_targets(emb: Embedding, source_test: Skill, condition: int,
+                    size: tuple[int, int] | None = None) -> np.ndarray:
     """f̄ ``[T, k]``: mean of f over the source's successful test demos of one condition (all
-    demos if none succeeded)."""
-    return demo_feature_targets(emb, agent_states(source_test, condition),
-                                source_test.success[condition], condition)
+    demos if none succeeded); of their frames of ``size`` in an image experiment."""
+    states = (agent_states(source_test, condition) if size is None
+              else flat(render_demos(source_test, condition, size)))
+    return demo_feature_targets(emb, states, source_test.success[condition], condition)
 
 
 def demo_feature_targets(emb: Embedding, states: np.ndarray, ok: np.ndarray,
@@ -178,9 +187,20 @@ def demo_feature_targets(emb: Embedding, states: np.ndarray, ok: np.ndarray,
     return mean_source_features(emb, list(states))
 
 
-def all_feature_targets(emb: Embedding, source_test: Skill) -> dict[int, np.ndarray]:
-    """f̄ of every condition of the source's test skill."""
-    return {m: feature_targets(emb, source_test, m) for m in source_test.spec.conditions}
+def all_feature_targets(emb: Embedding, source_test: Skill,
+                        size: tuple[int, int] | None = None) -> dict[int, np.ndarray]:
+    """f̄ of every condition of the source's test skill (of its frames of ``size``, if any)."""
+    return {m: feature_targets(emb, source_test, m, size) for m in source_test.spec.conditions}
+
+
+def target_env(cfg: RunConfig, emb: Embedding | None) -> Env | ObservedEnv:
+    """The target's test-task environment; in an image experiment with an embedding, one
+    whose state carries g's features of each step's frame
+    (:func:`common.run.images.observed_env`)."""
+    env = cfg.make_env(cfg.spec.target_robot, cfg.spec.test_task)
+    if cfg.frame_size is None or emb is None or not cfg.uses_embedding:
+        return env
+    return observed_env(env, emb, cfg.frame_size)
 
 
 def target_costs(cfg: RunConfig, env: Env, emb: Embedding | None,
@@ -196,6 +216,10 @@ def target_costs(cfg: RunConfig, env: Env, emb: Embedding | None,
     weight = cfg.alpha_schedule.at(iteration)
     if cfg.transfer_scale == "unit":
         weight /= feature_spread(fbars)
+    if isinstance(env, ObservedEnv):   # the features are state: ½ w‖x̃[features] − f̄‖²
+        return {m: SumCost([env.cost("sparse", m),
+                            feature_cost(fbars[m], env.feature_slice, weight)])
+                for m in env.test_conditions}
     return {m: SumCost([env.cost("sparse", m),
                         transfer_cost(emb, fbars[m], env.agent_slice, weight)])
             for m in env.test_conditions}

@@ -24,6 +24,7 @@ from common.embedding import Embedding
 from common.embedding.store import EMBEDDING_FILE, load_embedding
 from common.envs.env import Env
 from common.run.experiment import RunConfig
+from common.run.images import observed_env
 from common.run.pipeline import all_feature_targets, skill_spec, target_optimizer
 from common.run.skills import Skill, cached_skill
 from common.run.views.files import GIF_FILE, POLICIES_FILE, TRACKING_FILE
@@ -158,7 +159,8 @@ def initial_policies(cfg: RunConfig, env: Env, emb: Embedding | None = None,
     """The target's policies before its first iteration, per test condition of ``env``: the
     run's own start (:func:`common.run.pipeline.target_optimizer`), decoded from ``emb`` and
     the source's test skill where the run starts decoded and both are at hand, else PD."""
-    fbars = all_feature_targets(emb, source) if emb is not None and source is not None else None
+    fbars = (all_feature_targets(emb, source, cfg.frame_size)
+             if emb is not None and source is not None else None)
     start = replace(cfg, dynamics_prior="fresh")   # the prior changes no initial policy
     return target_optimizer(start, env, emb, fbars).policies
 
@@ -194,6 +196,8 @@ class Scene:
         env = cfg.make_env(robot, cfg.spec.test_task)
         source = cached_source_skill(cfg) if cfg.uses_embedding else None
         emb = run_embedding(cfg) if cfg.uses_embedding else None
+        if cfg.frame_size is not None and emb is not None:   # its policies act on the points
+            env = observed_env(env, emb, cfg.frame_size)
         return Scene(robot, env, initial_policies(cfg, env, emb, source), source, emb)
 
 
@@ -211,7 +215,7 @@ def save_tracking(cfg: RunConfig, scene: Scene, policies: Mapping[int, LinearGau
     title = (f"{cfg.experiment} {_curve(cfg)}, seed {cfg.seed}: distance to the source's "
              "feature path along noise-free episodes")
     return save_tracking_plot(scene.embedding, scene.source, scene.env, rows, cfg.seed, path,
-                              title)
+                              title, cfg.frame_size)
 
 
 def save_episodes_gif(cfg: RunConfig, scene: Scene, policies: Mapping[int, LinearGaussianPolicy],

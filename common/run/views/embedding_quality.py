@@ -19,7 +19,8 @@ import numpy as np
 from common.embedding import Embedding
 from common.embedding.diagnostics import alignment_report, feature_spread, ridge_probe
 from common.envs import make_env
-from common.run.pipeline import agent_states
+from common.envs.render import WORKSPACE_CAMERA
+from common.run.images import flat
 from common.run.skills import Skill, heldout_rollouts
 from common.trajectory import Trajectory
 
@@ -27,7 +28,8 @@ from common.trajectory import Trajectory
 @dataclass(frozen=True)
 class EmbeddingQuality:
     """The checks' figures (see the module docstring); ``ee_std`` is the spread of the held-out
-    end-effector positions, the RMSE of always predicting their mean."""
+    end-effector positions, the RMSE of always predicting their mean; ``ee_r2_*`` are the probes'
+    R² (1: perfect, 0: no better than the mean)."""
 
     paired_distance: float
     unpaired_distance: float
@@ -37,14 +39,30 @@ class EmbeddingQuality:
     ee_rmse_source: float
     ee_rmse_target_through_g: float
     ee_std: float
+    ee_r2_source: float
+    ee_r2_target_through_g: float
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
 
 
-def _agent(trajs: Mapping[int, list[Trajectory]], skill: Skill) -> dict[tuple, np.ndarray]:
+Size = tuple[int, int] | None
+"""An image experiment's frame ``(height, width)``; None: the embedding sees agent states."""
+
+
+def embedding_input(skill: Skill, X: np.ndarray, condition: int, size: Size) -> np.ndarray:
+    """What the embedding sees of a skill's full states ``[N, dX]`` in ``condition``: their
+    agent part, or their frames (flattened) rendered by the workspace camera."""
     env = make_env(skill.spec.robot, skill.spec.task, T=skill.spec.T)
-    return {(m, n): tr.X[:, env.agent_slice] for m, ts in trajs.items() for n, tr in enumerate(ts)}
+    if size is None:
+        return X[:, env.agent_slice]
+    return flat(env.render_states(X, condition, size[1], size[0], WORKSPACE_CAMERA))
+
+
+def _agent(trajs: Mapping[int, list[Trajectory]], skill: Skill, size: Size
+           ) -> dict[tuple, np.ndarray]:
+    return {(m, n): embedding_input(skill, tr.X, m, size) for m, ts in trajs.items()
+            for n, tr in enumerate(ts)}
 
 
 def _ee(trajs: Mapping[int, list[Trajectory]]) -> dict[tuple, np.ndarray]:
@@ -62,14 +80,14 @@ class HeldoutPairs:
     target_ee: np.ndarray
 
 
-def heldout_pairs(source: Mapping[str, Skill], target: Mapping[str, Skill], n: int = 3
-                  ) -> HeldoutPairs:
+def heldout_pairs(source: Mapping[str, Skill], target: Mapping[str, Skill], n: int = 3,
+                  size: Size = None) -> HeldoutPairs:
     """``n`` fresh episodes per condition of every proxy skill both robots have, paired by
-    (task, condition, episode) and by step."""
+    (task, condition, episode) and by step (their frames of ``size``, if given)."""
     xs, xt, es, et = [], [], [], []
     for task in sorted(set(source) & set(target)):
         hs, ht = heldout_rollouts(source[task], n), heldout_rollouts(target[task], n)
-        s_states, t_states = _agent(hs, source[task]), _agent(ht, target[task])
+        s_states, t_states = _agent(hs, source[task], size), _agent(ht, target[task], size)
         s_ee, t_ee = _ee(hs), _ee(ht)
         keys = sorted(s_states)
         xs += [s_states[k] for k in keys]
@@ -80,25 +98,27 @@ def heldout_pairs(source: Mapping[str, Skill], target: Mapping[str, Skill], n: i
 
 
 def embedding_quality(emb: Embedding, source: Mapping[str, Skill], target: Mapping[str, Skill],
-                      n: int = 3) -> EmbeddingQuality:
-    """Check ``emb`` on ``n`` held-out episodes per condition of every shared proxy skill."""
-    held = heldout_pairs(source, target, n)
+                      n: int = 3, size: Size = None) -> EmbeddingQuality:
+    """Check ``emb`` on ``n`` held-out episodes per condition of every shared proxy skill (on
+    their frames of ``size`` in an image experiment)."""
+    held = heldout_pairs(source, target, n, size)
     xs, xt, es, et = held.source, held.target, held.source_ee, held.target_ee
     tasks = sorted(set(source) & set(target))
-    f_train = np.concatenate([emb.f(_demo_states(source[task])) for task in tasks])
+    f_train = np.concatenate([emb.f(_demo_inputs(source[task], size)) for task in tasks])
     e_train = np.concatenate([_demo_ee(source[task]) for task in tasks])
     align, spread = alignment_report(emb, xs, xt), feature_spread(emb.f(xs))
     probe_s = ridge_probe(f_train, e_train, emb.f(xs), es)
     probe_t = ridge_probe(f_train, e_train, emb.g(xt), et)
     return EmbeddingQuality(align.paired, align.unpaired, align.ratio, spread.total_variance,
                             spread.effective_rank, probe_s.rmse, probe_t.rmse,
-                            float(np.sqrt(((es - es.mean(0)) ** 2).mean())))
+                            float(np.sqrt(((es - es.mean(0)) ** 2).mean())), probe_s.r2,
+                            probe_t.r2)
 
 
-def _demo_states(skill: Skill) -> np.ndarray:
-    """Agent states of every demo, stacked ``[N·T, d]``."""
-    return np.concatenate([a.reshape(-1, a.shape[-1])
-                           for a in (agent_states(skill, m) for m in skill.spec.conditions)])
+def _demo_inputs(skill: Skill, size: Size) -> np.ndarray:
+    """What the embedding sees of every demo, stacked ``[N·T, d]``."""
+    return np.concatenate([embedding_input(skill, skill.X[m].reshape(-1, skill.X[m].shape[-1]),
+                                           m, size) for m in skill.spec.conditions])
 
 
 def _demo_ee(skill: Skill) -> np.ndarray:
