@@ -19,6 +19,7 @@ from common.embedding import Embedding, Pairing, TrajKey
 from common.embedding.store import F_PARTS, G_PARTS, embedding_from_flat, flat_params
 from common.envs import make_env
 from common.run.experiment import RunConfig
+from common.run.images import Size, render_demos
 from common.run.pipeline import agent_states, trajectory_keys
 from common.run.skills import Skill
 
@@ -36,24 +37,45 @@ def placeholder_header(run_id: str, role: str, robot: str) -> wire.Header:
     return wire.Header(run_id, role, robot, PLACEHOLDER_SEQ)
 
 
-def proxy_messages(header: wire.Header, skills: Mapping[str, Skill]
+def _frames(skill: Skill, condition: int, size: Size | None) -> list[np.ndarray | None]:
+    """The uint8 frames ``[T, H, W, 3]`` of each demo of ``skill`` in ``condition`` (rendered
+    from its stored states, as in-process), or None for each in a state run."""
+    n = skill.X[condition].shape[0]
+    if size is None:
+        return [None] * n
+    return [np.ascontiguousarray(f) for f in render_demos(skill, condition, size)]
+
+
+def proxy_messages(header: wire.Header, skills: Mapping[str, Skill], size: Size | None = None
                    ) -> list[wire.ProxyTrajectory]:
-    """Every proxy demo's agent states, one message each (the embedding learner's input)."""
+    """Every proxy demo's agent states, one message each (the embedding learner's input); in
+    an image run (``size``: the frames' ``(H, W)``) with the demo's camera frames."""
     robot = header.robot
+    keys = trajectory_keys(skills)
+    frames: dict[TrajKey, np.ndarray | None] = {}
+    for task, skill in skills.items():
+        for m in skill.spec.conditions:
+            for n, f in enumerate(_frames(skill, m, size)):
+                frames[TrajKey(task, m, n)] = f
     return [wire.ProxyTrajectory(header, key.task, key.condition, key.sample,
-                                 trajectory_id(robot, key), np.ascontiguousarray(states))
-            for key, states in trajectory_keys(skills).items()]
+                                 trajectory_id(robot, key), np.ascontiguousarray(states),
+                                 frames=frames[key])
+            for key, states in keys.items()]
 
 
-def reference_messages(header: wire.Header, skill: Skill) -> list[wire.TestTrajectory]:
-    """Every demo of the source's test skill with its success flag (the target's reference)."""
+def reference_messages(header: wire.Header, skill: Skill, size: Size | None = None
+                       ) -> list[wire.TestTrajectory]:
+    """Every demo of the source's test skill with its success flag (the target's reference);
+    in an image run (``size``) with the demo's camera frames."""
     out = []
     for m in skill.spec.conditions:
+        frames = _frames(skill, m, size)
         for n, states in enumerate(agent_states(skill, m)):
             key = TrajKey(skill.spec.task, m, n)
             out.append(wire.TestTrajectory(header, key.task, m, trajectory_id(header.robot, key),
                                            np.ascontiguousarray(states), sample=n,
-                                           success=bool(skill.success[m][n])))
+                                           success=bool(skill.success[m][n]),
+                                           frames=frames[n]))
     return out
 
 
@@ -104,7 +126,8 @@ def check_demo(cfg: RunConfig, robot: str, msg: wire.ProxyTrajectory | wire.Test
                conditions: str) -> None:
     """Refuse (ValueError) a demo that does not fit this run: unknown robot or task, condition
     not among ``conditions`` ("train" or "test") of the task, sample beyond the run's demos,
-    states not ``[T, agent_dim]``, or an id that is not the canonical one."""
+    states not ``[T, agent_dim]``, frames missing or not ``[T, H, W, 3]`` in an image run
+    (``cfg.frame_size``) or present in a state run, or an id that is not the canonical one."""
     shape = layout(robot, msg.task, cfg.T)
     allowed = shape.train_conditions if conditions == "train" else shape.test_conditions
     if msg.condition not in allowed:
@@ -113,6 +136,21 @@ def check_demo(cfg: RunConfig, robot: str, msg: wire.ProxyTrajectory | wire.Test
         raise ValueError(f"sample {msg.sample} beyond the run's {cfg.samples} demos")
     if msg.states.shape != (cfg.T, shape.agent_dim):
         raise ValueError(f"states {msg.states.shape}, expected {(cfg.T, shape.agent_dim)}")
+    check_frames(cfg, msg)
     expected = trajectory_id(robot, TrajKey(msg.task, msg.condition, msg.sample))
     if msg.trajectory_id != expected:
         raise ValueError(f"trajectory id {msg.trajectory_id!r}, expected {expected!r}")
+
+
+def check_frames(cfg: RunConfig, msg: wire.ProxyTrajectory | wire.TestTrajectory) -> None:
+    """Refuse (ValueError) an image run's demo without frames or with frames that are not
+    ``[T, H, W, 3]`` of the run's ``frame_size``, and a state run's demo with frames."""
+    if cfg.frame_size is None:
+        if msg.frames is not None:
+            raise ValueError(f"frames {msg.frames.shape} in a state run (no --image-size)")
+        return
+    expected = (cfg.T, *cfg.frame_size, 3)
+    if msg.frames is None:
+        raise ValueError(f"no frames in an image run, expected {expected}")
+    if msg.frames.shape != expected:
+        raise ValueError(f"frames {msg.frames.shape}, expected {expected}")

@@ -32,6 +32,7 @@ from common.bus import wire
 from common.embedding import ProxyData, TrajKey
 from common.run.experiment import RunConfig
 from common.run.fingerprint import RUN_CODE, code_fingerprint
+from common.run.images import flat
 from common.run.pipeline import learn_embedding, skill_spec
 from common.run.plugins import plugins_digest
 from common.run.versions import RESULT_PACKAGES, package_versions
@@ -69,6 +70,15 @@ def _file_name(trajectory_id: str) -> str:
     return hashlib.sha1(trajectory_id.encode()).hexdigest() + ".msgpack"
 
 
+def _same(a: wire.ProxyTrajectory, b: wire.ProxyTrajectory) -> bool:
+    """Whether two messages carry the same trajectory: states and frames (None or equal)."""
+    if not np.array_equal(a.states, b.states):
+        return False
+    if a.frames is None or b.frames is None:
+        return a.frames is None and b.frames is None
+    return np.array_equal(a.frames, b.frames)
+
+
 def _write_atomic(path: Path, data: bytes) -> None:
     """Write ``data`` so that a crash leaves either the old file or the new one."""
     tmp = path.with_suffix(path.suffix + ".tmp")
@@ -101,7 +111,7 @@ class TrajectoryStore:
         different trajectory under a known id replaces the old one."""
         with self._lock:
             old = self._by_id.get(msg.trajectory_id)
-            if old is not None and np.array_equal(old.states, msg.states):
+            if old is not None and _same(old, msg):
                 return False
             _write_atomic(self.folder / _file_name(msg.trajectory_id), wire.encode(msg))
             self._by_id[msg.trajectory_id] = msg
@@ -116,12 +126,16 @@ class TrajectoryStore:
         with self._lock:
             return {m.header.robot for m in self._by_id.values()}
 
-    def trajectories(self, robot: str) -> dict[TrajKey, np.ndarray]:
+    def trajectories(self, robot: str, frames: bool = False) -> dict[TrajKey, np.ndarray]:
         """``robot``'s agent states keyed as :func:`common.run.pipeline.trajectory_keys` keys
-        them."""
+        them; with ``frames`` (an image run), their frames flattened as in-process
+        (:func:`common.run.images.flat`, ``[T, H·W·3]`` float64)."""
         with self._lock:
-            return {TrajKey(m.task, m.condition, m.sample): m.states
-                    for m in self._by_id.values() if m.header.robot == robot}
+            held = [m for m in self._by_id.values() if m.header.robot == robot]
+        if frames and any(m.frames is None for m in held):
+            raise ValueError(f"{robot}: a proxy trajectory without frames in an image run")
+        return {TrajKey(m.task, m.condition, m.sample):
+                flat(m.frames) if frames else m.states for m in held}
 
     def digest(self, robots: Iterable[str]) -> str:
         """A hash of the held trajectories of ``robots`` (changes when any of them does)."""
@@ -131,6 +145,9 @@ class TrajectoryStore:
             for tid, msg in chosen:
                 h.update(tid.encode())
                 h.update(np.ascontiguousarray(msg.states).tobytes())
+                if msg.frames is not None:
+                    h.update(repr(msg.frames.shape).encode())
+                    h.update(np.ascontiguousarray(msg.frames).tobytes())
         return h.hexdigest()[:16]
 
 
@@ -252,8 +269,9 @@ class LearnerCore:
         persist the result under a new version."""
         source, target = pair
         digest = self.store.digest(pair)
-        data = ProxyData(self.store.trajectories(source), self.store.trajectories(target),
-                         source, target)
+        images = self.cfg.frame_size is not None
+        data = ProxyData(self.store.trajectories(source, images),
+                         self.store.trajectories(target, images), source, target)
         fit = learn_embedding(self.cfg, data, self.say)
         previous = self.latest.get(pair)
         version = next_version(previous.weights.version if previous else None)

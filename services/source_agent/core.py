@@ -25,8 +25,9 @@ class SourceDemos:
 
 def learn_source(cfg: RunConfig, header: wire.Header,
                  say: Callable[[str], None] = lambda _m: None) -> SourceDemos:
-    """The source's proxy skills and test skill as in-process (cached), as messages."""
+    """The source's proxy skills and test skill as in-process (cached), as messages (with
+    their camera frames in an image run)."""
     skills = proxy_skills(cfg, cfg.spec.source_robot, say)
     test = source_test_skill(cfg, say)
-    return SourceDemos(tuple(proxy_messages(header, skills)),
-                       tuple(reference_messages(header, test)))
+    return SourceDemos(tuple(proxy_messages(header, skills, cfg.frame_size)),
+                       tuple(reference_messages(header, test, cfg.frame_size)))

@@ -9,7 +9,9 @@ demos, and give the optimiser its costs for each iteration.
         costs = core.costs(env, iteration)   # common.run.pipeline.TargetCosts with the newest f̄
 
 Weights can change between iterations (a refit, a swapped learner); the feature targets f̄ are
-recomputed from the demos whenever a newer version has arrived.
+recomputed from the demos whenever a newer version has arrived. An image run (``cfg.frame_size``)
+iterates on :meth:`TargetCore.make_env`, whose state carries the used net's feature points, and
+keeps the version it started with (see :meth:`TargetCore._current`).
 """
 
 from __future__ import annotations
@@ -25,7 +27,10 @@ from common.bus import wire
 from common.costs import Cost
 from common.embedding import Embedding
 from common.envs.env import Env
+from common.envs.observed import ObservedEnv
+from common.envs.render import WORKSPACE_CAMERA
 from common.run.experiment import RunConfig
+from common.run.images import featurizer, flat
 from common.run.pipeline import TargetCosts, demo_feature_targets, target_optimizer
 from common.run.skills import Skill
 from common.trajopt.algorithm import ILQG
@@ -73,13 +78,17 @@ class TestDemos:
         return self.count() >= self.expected
 
     def feature_targets(self, emb: Embedding) -> dict[int, np.ndarray]:
-        """f̄ per test condition, exactly as in-process (demos in sample order)."""
+        """f̄ per test condition, exactly as in-process (demos in sample order; of their
+        flattened frames in an image run)."""
         with self._lock:
             demos = sorted(self._by_id.values(), key=lambda m: (m.condition, m.sample))
+        images = self.cfg.frame_size is not None
         out = {}
         for m in self.conditions:
             mine = [d for d in demos if d.condition == m]
-            states = np.stack([d.states for d in mine])
+            if images and any(d.frames is None for d in mine):
+                raise ValueError(f"a test demo of condition {m} without frames in an image run")
+            states = np.stack([flat(d.frames) if images else d.states for d in mine])
             ok = np.array([d.success for d in mine], dtype=bool)
             out[m] = demo_feature_targets(emb, states, ok, m)
         return out
@@ -129,7 +138,8 @@ class WeightsSlot:
         return True
 
     def _probe(self, emb: Embedding) -> None:
-        """Refuse weights whose f or g do not take this pair's agent states."""
+        """Refuse weights whose f or g do not take this pair's inputs (agent states, or the
+        flattened frames of an image run)."""
         try:
             ok = all(np.isfinite(fn(np.zeros((1, d)))).all()
                      for fn, d in ((emb.f, self._dims[0]), (emb.g, self._dims[1])))
@@ -146,9 +156,14 @@ class TargetCore:
         self.cfg, self.robot = cfg, robot
         source, task = cfg.spec.source_robot, cfg.spec.test_task
         self.demos = TestDemos(cfg)
-        self.weights = WeightsSlot(source, robot, layout(source, task, cfg.T).agent_dim,
-                                   layout(robot, task, cfg.T).agent_dim)
+        if cfg.frame_size is None:
+            dims = layout(source, task, cfg.T).agent_dim, layout(robot, task, cfg.T).agent_dim
+        else:   # both nets read a flattened frame
+            height, width = cfg.frame_size
+            dims = (height * width * 3,) * 2
+        self.weights = WeightsSlot(source, robot, *dims)
         self._used_version = -1
+        self._said_kept = -1
         self.used_embedding: Embedding | None = None
         """The embedding of the last costs (None: none yet, or a method without one)."""
         self._fbars: Mapping[int, np.ndarray] | None = None
@@ -188,11 +203,42 @@ class TargetCore:
         dynamics prior from them, the robot's proxy skills."""
         return target_optimizer(self.cfg, env, *self._current(0), proxies)
 
+    def make_env(self) -> Env | ObservedEnv:
+        """The environment the target iterates on: the test task's; in an image run, its
+        :class:`~common.envs.observed.ObservedEnv`, whose features are g of the embedding in
+        use (late-bound: :attr:`used_embedding`, else the held one before the first costs), as
+        :func:`common.run.pipeline.target_env` makes it in-process. Needs weights held (their
+        feature size) in an image run."""
+        env = self.cfg.make_env(self.robot, self.cfg.spec.test_task)
+        if self.cfg.frame_size is None or not self.cfg.uses_embedding:
+            return env
+        emb = self._featurizing()
+        return ObservedEnv(env, lambda frames: featurizer(self._featurizing())(frames),
+                           emb.feature_dim, self.cfg.frame_size, WORKSPACE_CAMERA)
+
+    def _featurizing(self) -> Embedding:
+        emb = self.used_embedding or self.weights.current()[1]
+        if emb is None:
+            raise ValueError("an image target's environment needs weights")
+        return emb
+
     def _current(self, iteration: int) -> tuple[Embedding | None, Mapping[int, np.ndarray] | None]:
-        """The newest embedding and its feature targets (made again for a new version)."""
+        """The embedding to use and its feature targets (made again for a new version).
+
+        A state run takes the newest version held at every call. An image run takes the
+        newest only until it has picked one (its first optimiser, or a checkpoint's via
+        :meth:`restore_used`) and keeps that one for the rest of the run: the optimiser's
+        samples, its dynamics prior and its policies are made of that net's feature points,
+        which another net's mean nothing to; a newer version held is logged once."""
         if not self.cfg.uses_embedding:
             return None, None
         version, emb = self.weights.current()
+        if self.cfg.frame_size is not None and self.used_embedding is not None:
+            if version > self._used_version and self._said_kept != version:
+                log.warning("weights v%d held, not applied: an image target keeps v%d, the "
+                            "one it started with", version, self._used_version)
+                self._said_kept = version
+            version, emb = self._used_version, self.used_embedding
         if version != self._used_version or self._fbars is None:
             self._fbars = self.demos.feature_targets(emb)
             self._used_version, self.used_embedding = version, emb

@@ -30,8 +30,10 @@ from common.bus import wire
 from common.embedding import Embedding
 from common.embedding.store import EMBEDDING_FILE, load_embedding, save_embedding
 from common.envs.env import Env
+from common.envs.observed import ObservedEnv
 from common.files import UNREADABLE
 from common.run.experiment import RunConfig, parse_run_args, run_config_from_args
+from common.run.images import observed_env
 from common.run.pipeline import proxy_skills, run_results
 from common.run.results import RunResults, save_results
 from common.run.views.animation import save_final_outputs
@@ -133,6 +135,16 @@ class TargetCheckpoint:
             return fresh(), [], (-1, None)
         return opt, logs, self._load_used(version)
 
+    def used(self) -> tuple[int, Embedding | None]:
+        """The (version, embedding) the checkpoint's last iteration used, read before the
+        optimiser (an image run's environment is made of that embedding's g); (-1, None) if
+        there is none or it is unreadable."""
+        try:
+            version = int(json.loads(self.logs.read_text())["weights_version"])
+        except UNREADABLE:
+            return -1, None
+        return self._load_used(version)
+
     def _load_used(self, version: int) -> tuple[int, Embedding | None]:
         if version < 0:
             return -1, None
@@ -215,9 +227,9 @@ class Target:
             skills = proxy_skills(self.cfg, robot, log.info)
         header = placeholder_header(self.service.bus.keys.run_id, ROLE, robot)
         keys = self.service.bus.keys
-        Streamer(self.service).offer(
-            "embedding-learner",
-            [(keys.proxy(robot, m.task), m) for m in proxy_messages(header, skills)])
+        messages = proxy_messages(header, skills, self.cfg.frame_size)
+        Streamer(self.service).offer("embedding-learner",
+                                     [(keys.proxy(robot, m.task), m) for m in messages])
 
     def wait_ready(self) -> bool:
         """Wait for the first weights and every test demo, asking again every ASK_AGAIN_S;
@@ -240,10 +252,20 @@ class Target:
         """The target's iterations on the test task, Progress published after each; a
         checkpoint after each lets a restarted target of the same run go on where it was.
         Returns the optimiser (its final policies) and every iteration's log."""
-        env = self.cfg.make_env(self.service.robot, self.cfg.spec.test_task)
         checkpoint = TargetCheckpoint(self.cfg.out, self.service.bus.keys.run_id)
-        opt, logs, used = checkpoint.load(env, self.cfg.ilqg(env), lambda: self.fresh(env))
-        self.core.restore_used(*used)
+        images = self.cfg.frame_size is not None
+        if images:   # the environment's features are the checkpoint's net's (if any)
+            self.core.restore_used(*checkpoint.used())
+        env = self.core.make_env()
+
+        def fresh() -> ILQG:
+            if images:   # no usable checkpoint: start from the newest weights held
+                self.core.restore_used(-1, None)
+            return self.fresh(env)
+
+        opt, logs, used = checkpoint.load(env, self.cfg.ilqg(env), fresh)
+        if logs or not images:
+            self.core.restore_used(*used)
         if logs:
             log.info("resumed from %s after iteration %d", checkpoint.policies, len(logs))
             # (a checkpoint of every iteration was finished before: finish_from_checkpoint)
@@ -321,7 +343,12 @@ def finish_from_checkpoint(ns: argparse.Namespace, cfg: RunConfig, robot: str,
     checkpoint = TargetCheckpoint(cfg.out, ns.run_id)
     if not checkpoint.logs.exists():
         return False
-    env = cfg.make_env(robot, cfg.spec.test_task)
+    env: Env | ObservedEnv = cfg.make_env(robot, cfg.spec.test_task)
+    if cfg.frame_size is not None and cfg.uses_embedding:   # K is [dU, dX + k]: the features'
+        _version, emb = checkpoint.used()
+        if emb is None:
+            return False
+        env = observed_env(env, emb, cfg.frame_size)
     opt, logs, (_version, used) = checkpoint.load(env, cfg.ilqg(env))
     if len(logs) < cfg.iterations:
         return False
