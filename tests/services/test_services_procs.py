@@ -85,6 +85,27 @@ def test_run_local_completes_like_inproc(run_cfg) -> None:
                for part, arrays in f_g[1].items() for name, a in arrays.items())
 
 
+def test_run_local_push_image_completes_like_inproc(tiny_cfg, tmp_path: Path) -> None:
+    """The image experiment distributed (frames with the demos, the target on the observed
+    env) gives the in-process run's curve, costs and policies for the seed."""
+    cfg = replace(tiny_cfg, experiment="push-image", image_size=12,
+                  cache=tmp_path / "cache", out=tmp_path / "out")
+    with Service(["run_local.py", *run_config_argv(cfg)]) as child:
+        child.expect("done:", timeout=RUN_S)
+        assert child.wait(30) == 0, child.transcript()
+        assert "[progress] arm4/blockpush ifs iteration 2/2" in child.transcript()
+    got = load_results(cfg.out / "results.json")
+    assert got.extra["mode"] == "distributed"
+    ref_cfg = replace(cfg, out=tmp_path / "inproc")
+    ref = run_inproc(ref_cfg, say=lambda _m: None, command="",
+                     on_iteration=final_outputs_hook(ref_cfg, gif=False))
+    assert got.success_rate == ref.success_rate
+    assert got.extra["cost"] == ref.extra["cost"]
+    mine, theirs = (load_policies(c.out / POLICIES_FILE) for c in (cfg, ref_cfg))
+    assert sorted(mine) == sorted(theirs)
+    assert all(np.array_equal(mine[m].K, theirs[m].K) for m in mine)
+
+
 def test_sigint_to_run_local_leaves_no_child(run_cfg) -> None:
     cfg = replace(run_cfg, iterations=500)
     with Service(["run_local.py", *run_config_argv(cfg)]) as child:
