@@ -4,6 +4,7 @@ in-process's, and an image target keeps the weights version it started with."""
 
 from __future__ import annotations
 
+import argparse
 import logging
 from dataclasses import replace
 from pathlib import Path
@@ -24,6 +25,9 @@ from common.run.pipeline import (
     proxy_skills,
     source_test_skill,
 )
+from common.run.results import load_results
+from common.run.views.animation import POLICIES_FILE
+from common.trajopt.io import load_policies
 from services.embedding_learner.core import LearnerCore, Published
 from services.messages import (
     embedding_from_message,
@@ -32,7 +36,7 @@ from services.messages import (
     reference_messages,
 )
 from services.target_agent.core import TargetCore
-from services.target_agent.main import TargetCheckpoint
+from services.target_agent.main import TargetCheckpoint, finish_from_checkpoint
 from tests.services.conftest import TINY
 from tests.services.test_services_core import _weights
 
@@ -181,3 +185,23 @@ def test_image_target_keeps_the_version_it_started_with(image_cfg, image_skills,
     state.offer_weights(replace(w, version=6))
     state.costs(plain, 1)
     assert state.used_version == 6
+
+
+def test_image_target_finishes_from_its_checkpoint(image_cfg, image_skills, image_fit,
+                                                   tmp_path: Path) -> None:
+    """A target restarted after its last iteration writes the results from the checkpoint
+    alone: its optimiser is rebuilt on the observed env of the checkpoint's embedding."""
+    _core, fit = image_fit
+    cfg = replace(image_cfg, out=tmp_path / "out")
+    core = _target(cfg, image_skills, fit.weights)
+    env = core.make_env()
+    opt = core.start_optimizer(env)
+    logs = [opt.iterate(core.costs(env, i)) for i in range(cfg.iterations)]
+    TargetCheckpoint(cfg.out, "r").save(opt, logs, (core.used_version, core.used_embedding))
+    ns = argparse.Namespace(run_id="r", started=None)
+    assert finish_from_checkpoint(ns, cfg, "arm4", "")
+    got = load_results(cfg.out / "results.json")
+    assert got.success_rate == [lg.success_rate for lg in logs]
+    assert not list(cfg.out.glob("target-checkpoint-*"))
+    K = load_policies(cfg.out / POLICIES_FILE)[env.test_conditions[0]].K
+    assert K.shape[-1] == env.dX
