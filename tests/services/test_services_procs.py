@@ -248,6 +248,33 @@ def test_target_killed_and_restarted_resumes(run_cfg, router, run_id) -> None:
             assert child.wait(20) == 0, child.transcript()
 
 
+def test_image_target_killed_and_restarted_resumes(run_cfg, router, run_id) -> None:
+    """push-image: a SIGKILLed target started again resumes on its checkpoint's observed env
+    (K of dX + k columns) and weights version."""
+    cfg = replace(run_cfg, experiment="push-image", image_size=12, iterations=3)
+    with contextlib.ExitStack() as stack:
+        def start(module: str, *extra: str) -> Service:
+            return stack.enter_context(_service(module, cfg, router, run_id, *extra))
+
+        learner = start("services.embedding_learner", "--data-dir", str(cfg.out / "learner"))
+        source = start("services.source_agent")
+        target = start("services.target_agent")
+        line = target.expect_text("target-agent iteration 1/3", RUN_S)
+        target.kill()
+        target.wait()
+        again = start("services.target_agent")
+        again.expect("target-agent resumed at iteration", RUN_S)
+        last = again.expect_text("target-agent iteration 3/3", RUN_S)
+        again.expect("target-agent done", RUN_S)
+        assert again.wait() == 0
+        assert line.rsplit("weights ", 1)[1] == last.rsplit("weights ", 1)[1]
+        assert len(load_results(cfg.out / "results.json").success_rate) == 3
+        for child in (learner, source):
+            child.signal(signal.SIGTERM)
+        for child in (learner, source):
+            assert child.wait(20) == 0, child.transcript()
+
+
 def test_a_second_target_of_the_same_robot_joins_while_the_first_runs(run_cfg, router,
                                                                       run_id) -> None:
     """Each process has its own liveliness token: the source sees the second arm4 target join
