@@ -6,11 +6,13 @@
 Learns (or loads) its proxy skills and streams their demos to the embedding learner; collects
 the source's test demos (ifs/<run>/test/<source>/<task>) and the weights of its pair (a query of
 ifs/<run>/latest/weights/<source>/<robot> at start, then ifs/<run>/weights/<source>/<robot>;
-only newer versions are applied). Once it holds its first weights and every test demo it runs
-the iLQG iterations, publishing Progress on ifs/<run>/progress/<robot> after each, then writes
-results.json, curve.png, the embedding it used last (embedding.npz, common.embedding.store),
-policies.npz, episodes.gif and tracking.png (common.run.views.animation) into --out, sends
-Results on ifs/<run>/results/<robot> and exits.
+only newer versions are applied; an image run keeps the version it started with:
+TargetCore._current). Once it holds its first weights and every test demo it runs the iLQG
+iterations (on the test task's env, or in an image run its ObservedEnv: TargetCore.make_env),
+publishing Progress on ifs/<run>/progress/<robot> after each, then writes results.json,
+curve.png, the embedding it used last (embedding.npz, common.embedding.store), policies.npz,
+episodes.gif and tracking.png (common.run.views.animation) into --out, sends Results on
+ifs/<run>/results/<robot> and exits.
 """
 
 from __future__ import annotations
