@@ -217,7 +217,10 @@ class TargetCore:
                            emb.feature_dim, self.cfg.frame_size, WORKSPACE_CAMERA)
 
     def _featurizing(self) -> Embedding:
-        emb = self.used_embedding or self.weights.current()[1]
+        """The embedding whose g the image env applies: the used one, else the held one."""
+        emb = self.used_embedding
+        if emb is None:
+            emb = self.weights.current()[1]
         if emb is None:
             raise ValueError("an image target's environment needs weights")
         return emb
