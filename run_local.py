@@ -77,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
         return run_demos(Path(ns.out) / "demo")
     from common.run.experiment import run_config_from_args
     from common.run.inproc import run_inproc
-    from common.run.views.files import GIF_FILE, POLICIES_FILE, TRACKING_FILE
+    from common.run.views.files import FEATURES_FILE, GIF_FILE, POLICIES_FILE, TRACKING_FILE
 
     cfg = run_config_from_args(ns)
     command = shlex.join(["python", "run_local.py", *(sys.argv[1:] if argv is None else argv)])
@@ -91,8 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     from common.run.views.animation import final_outputs_hook
 
     run_inproc(cfg, say=_say, command=command, on_iteration=final_outputs_hook(cfg, say=_say))
-    _say("wrote " + ", ".join(str(cfg.out / f) for f in (POLICIES_FILE, GIF_FILE, TRACKING_FILE)
-                              if (cfg.out / f).is_file()))
+    views = (POLICIES_FILE, GIF_FILE, TRACKING_FILE, FEATURES_FILE)
+    _say("wrote " + ", ".join(str(cfg.out / f) for f in views if (cfg.out / f).is_file()))
     return 0
 
 

@@ -40,6 +40,8 @@ PAPER = {   # the paper's §5 statements each report compares against
               "to reach 60%; no transfer at best 0.0% in 75 iterations",
     "pull": "ifs succeeds; KCCA-quad competitive; CCA and direct slower; random and UMA poor; "
             "no transfer at best 4.2% in 75 iterations",
+    "push-image": "from pixels, ifs learns to push the block; random projections and linear "
+                  "kernel CCA have some success; no transfer at best 7.1% in 75 iterations",
 }
 
 

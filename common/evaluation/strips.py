@@ -14,9 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
+from common.embedding.store import EMBEDDING_FILE, load_embedding
 from common.envs.env import Env
+from common.envs.observed import ObservedEnv
 from common.envs.render import strip
 from common.run.experiment import RunConfig
+from common.run.images import observed_env
 from common.run.results import pyplot, save_figure
 from common.run.views.animation import episode_frames
 from common.trajopt.algorithm import initial_policy
@@ -48,16 +51,25 @@ def strip_rows(cfg: RunConfig, finals: dict[str, Path]) -> list[StripRow]:
     spec = cfg.spec
     env = cfg.make_env(spec.target_robot, spec.test_task)
     m = env.test_conditions[0]
-    policies: dict[str, Callable[[], LinearGaussianPolicy]] = {
-        "initial policy (before transfer)": lambda: initial_policy(env, m, cfg.ilqg(env))}
+    policies: dict[str, tuple[Env | ObservedEnv, Callable[[], LinearGaussianPolicy]]] = {
+        "initial policy (before transfer)": (env, lambda: initial_policy(env, m, cfg.ilqg(env)))}
     for name, path in finals.items():
         policies[f"{name}: after {cfg.iterations} iterations"] = (
-            lambda path=path: load_policies(path)[m])
+            _seen_by(cfg, env, path), lambda path=path: load_policies(path)[m])
     rows = []
-    for label, make in policies.items():
-        image, ok = episode_strip(env, m, make(), cfg.seed)
+    for label, (on, make) in policies.items():
+        image, ok = episode_strip(on, m, make(), cfg.seed)
         rows.append(StripRow(label, image, ok))
     return rows
+
+
+def _seen_by(cfg: RunConfig, env: Env, policies: Path) -> Env | ObservedEnv:
+    """The env a run's final policies act in: in an image experiment, one whose state carries
+    the run's own g of each frame (its folder's embedding), else ``env`` itself."""
+    emb = policies.parent / EMBEDDING_FILE
+    if cfg.frame_size is None or not emb.is_file():
+        return env
+    return observed_env(env, load_embedding(emb), cfg.frame_size)
 
 
 def save_strips(rows: list[StripRow], path: Path, title: str) -> Path:

@@ -23,11 +23,13 @@ import numpy as np
 from common.embedding import Embedding
 from common.embedding.store import EMBEDDING_FILE, load_embedding
 from common.envs.env import Env
+from common.envs.render import WORKSPACE_CAMERA
 from common.run.experiment import RunConfig
-from common.run.images import observed_env
+from common.run.images import flat, observed_env
 from common.run.pipeline import all_feature_targets, skill_spec, target_optimizer
 from common.run.skills import Skill, cached_skill
-from common.run.views.files import GIF_FILE, POLICIES_FILE, TRACKING_FILE
+from common.run.views.feature_points import save_feature_figure
+from common.run.views.files import FEATURES_FILE, GIF_FILE, POLICIES_FILE, TRACKING_FILE
 from common.run.views.tracking import save_tracking_plot
 from common.trajopt.algorithm import ILQG, IterationLog
 from common.trajopt.io import save_policies
@@ -218,6 +220,29 @@ def save_tracking(cfg: RunConfig, scene: Scene, policies: Mapping[int, LinearGau
                               title, cfg.frame_size)
 
 
+def save_features(cfg: RunConfig, scene: Scene, policies: Mapping[int, LinearGaussianPolicy],
+                  path: Path, frames: int = 6) -> Path | None:
+    """``features.png`` of an image run (the paper's feature-point figure): on the first test
+    condition, the source's demonstration (top) and the target's final noise-free episode
+    (below) at ``frames`` evenly spaced steps, each frame with its feature points (f of the
+    source's frames; the points in the target's state), one colour per point on both; None
+    (nothing written) for a state run or without the source's skill or the run's f and g."""
+    if cfg.frame_size is None or scene.source is None or scene.embedding is None:
+        return None
+    env, m = scene.env, scene.env.test_conditions[0]
+    height, width = cfg.frame_size
+    steps = np.linspace(0, env.T - 1, frames).astype(int)
+    shown = cfg.make_env(cfg.spec.source_robot, cfg.spec.test_task)
+    source = shown.render_states(source_demos(scene.source)[m][0][steps], m, width, height,
+                                 WORKSPACE_CAMERA)
+    traj = env.rollout(m, lambda t, x: policies[m].act(t, x), seed=cfg.seed)
+    physical = cfg.make_env(scene.robot, cfg.spec.test_task)
+    target = physical.render_states(traj.X[steps, :physical.dX], m, width, height,
+                                    WORKSPACE_CAMERA)
+    return save_feature_figure(path, source, scene.embedding.f(flat(source)), target,
+                               traj.X[steps][:, env.feature_slice])
+
+
 def save_episodes_gif(cfg: RunConfig, scene: Scene, policies: Mapping[int, LinearGaussianPolicy],
                       path: Path, stride: int = STRIDE) -> Path:
     """``episodes.gif`` of a run: the source's demonstration on every test condition (where
@@ -240,12 +265,13 @@ def save_episodes_gif(cfg: RunConfig, scene: Scene, policies: Mapping[int, Linea
 
 def save_views(cfg: RunConfig, policies: Mapping[int, LinearGaussianPolicy],
                say: Callable[[str], None] = print, robot: str | None = None) -> list[Path]:
-    """Write ``episodes.gif`` and ``tracking.png`` of the final ``policies`` (of ``robot``,
-    default the experiment's target) into ``cfg.out``, replacing older ones; returns those
-    written. A view that cannot be made (no OpenGL context for MuJoCo) is reported through
-    ``say`` and skipped: it never costs a run."""
+    """Write ``episodes.gif``, ``tracking.png`` (and an image run's ``features.png``) of the
+    final ``policies`` (of ``robot``, default the experiment's target) into ``cfg.out``,
+    replacing older ones; returns those written. A view that cannot be made (no OpenGL
+    context for MuJoCo) is reported through ``say`` and skipped: it never costs a run."""
     out, written = Path(cfg.out), []
-    views = {GIF_FILE: save_episodes_gif, TRACKING_FILE: save_tracking}
+    views = {GIF_FILE: save_episodes_gif, TRACKING_FILE: save_tracking,
+             FEATURES_FILE: save_features}
     for name in views:
         (out / name).unlink(missing_ok=True)   # an older run's, in the same folder
     try:

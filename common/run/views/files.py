@@ -4,3 +4,4 @@ torch, MuJoCo's renderer and matplotlib), so that a process that only names them
 POLICIES_FILE = "policies.npz"
 GIF_FILE = "episodes.gif"
 TRACKING_FILE = "tracking.png"
+FEATURES_FILE = "features.png"
