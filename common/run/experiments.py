@@ -92,9 +92,10 @@ EXPERIMENTS = {
 
 def register_experiment(spec: ExperimentSpec) -> None:
     """Add ``spec`` to :data:`EXPERIMENTS` (a plugin's way to a new experiment:
-    docs/extending.md). Raises ValueError if the name is taken or a robot cannot do one of
-    its tasks (register those first: :mod:`common.envs.registry`)."""
-    check_new_name("experiment", spec.name, EXPERIMENTS)
+    docs/extending.md). Raises ValueError if the name is taken or not letters, digits, ``_``
+    and ``-`` (as the built-in ``push-image``), or a robot cannot do one of its tasks
+    (register those first: :mod:`common.envs.registry`)."""
+    check_new_name("experiment", spec.name, EXPERIMENTS, also="_-")
     if not spec.proxies or spec.test_task in spec.proxies:
         raise ValueError(f"experiment {spec.name!r}: needs proxy tasks, and its test task "
                          f"{spec.test_task!r} not among them")

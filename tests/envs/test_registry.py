@@ -93,7 +93,10 @@ def test_an_experiment_needs_its_robots_to_do_its_tasks():
         register_experiment(replace(spec, name="button"))
     with pytest.raises(ValueError, match="not among them"):
         register_experiment(replace(spec, proxies=("tap",)))
+    with pytest.raises(ValueError, match="letters, digits"):
+        register_experiment(replace(spec, name="tap x"))
     register_experiment(spec)
+    register_experiment(replace(spec, name="tap-x"))   # as the built-in push-image
     cfg = RunConfig(experiment="tapx")
     assert cfg.spec.test_task == "tap" and cfg.proxy_tasks == ("push",)
 
