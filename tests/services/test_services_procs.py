@@ -221,37 +221,13 @@ def test_garbage_on_every_key_leaves_every_service_running(run_cfg, router, run_
             assert child.wait(20) == 0
 
 
-def test_target_killed_and_restarted_resumes(run_cfg, router, run_id) -> None:
-    """A SIGKILLed target started again goes on from its last finished iteration."""
+@pytest.mark.parametrize("image", [None, 12], ids=["state", "push-image"])
+def test_target_killed_and_restarted_resumes(run_cfg, router, run_id, image) -> None:
+    """A SIGKILLed target started again goes on from its last finished iteration; in
+    push-image on its checkpoint's observed env (K of dX + k columns) and weights version."""
     cfg = replace(run_cfg, iterations=3)
-    with contextlib.ExitStack() as stack:
-        def start(module: str, *extra: str) -> Service:
-            return stack.enter_context(_service(module, cfg, router, run_id, *extra))
-
-        learner = start("services.embedding_learner", "--data-dir", str(cfg.out / "learner"))
-        source = start("services.source_agent")
-        target = start("services.target_agent")
-        target.expect("target-agent iteration 1/3", RUN_S)
-        target.kill()
-        target.wait()
-        assert list(cfg.out.glob("target-checkpoint-*.npz"))
-        again = start("services.target_agent")
-        again.expect("target-agent resumed at iteration", RUN_S)
-        again.expect("target-agent done", RUN_S)
-        assert again.wait() == 0
-        assert "target-agent iteration 1/3" not in again.transcript()
-        assert len(load_results(cfg.out / "results.json").success_rate) == 3
-        assert not list(cfg.out.glob("target-checkpoint-*"))
-        for child in (learner, source):
-            child.signal(signal.SIGTERM)
-        for child in (learner, source):
-            assert child.wait(20) == 0, child.transcript()
-
-
-def test_image_target_killed_and_restarted_resumes(run_cfg, router, run_id) -> None:
-    """push-image: a SIGKILLed target started again resumes on its checkpoint's observed env
-    (K of dX + k columns) and weights version."""
-    cfg = replace(run_cfg, experiment="push-image", image_size=12, iterations=3)
+    if image is not None:
+        cfg = replace(cfg, experiment="push-image", image_size=image)
     with contextlib.ExitStack() as stack:
         def start(module: str, *extra: str) -> Service:
             return stack.enter_context(_service(module, cfg, router, run_id, *extra))
@@ -262,13 +238,16 @@ def test_image_target_killed_and_restarted_resumes(run_cfg, router, run_id) -> N
         line = target.expect_text("target-agent iteration 1/3", RUN_S)
         target.kill()
         target.wait()
+        assert list(cfg.out.glob("target-checkpoint-*.npz"))
         again = start("services.target_agent")
         again.expect("target-agent resumed at iteration", RUN_S)
         last = again.expect_text("target-agent iteration 3/3", RUN_S)
         again.expect("target-agent done", RUN_S)
         assert again.wait() == 0
+        assert "target-agent iteration 1/3" not in again.transcript()
         assert line.rsplit("weights ", 1)[1] == last.rsplit("weights ", 1)[1]
         assert len(load_results(cfg.out / "results.json").success_rate) == 3
+        assert not list(cfg.out.glob("target-checkpoint-*"))
         for child in (learner, source):
             child.signal(signal.SIGTERM)
         for child in (learner, source):
