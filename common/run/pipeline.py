@@ -37,6 +37,7 @@ from common.embedding import (
 from common.envs import make_env
 from common.envs.env import Env
 from common.envs.observed import ObservedEnv
+from common.envs.render import WORKSPACE_CAMERA, gl_info
 from common.run.embedding_cache import cached_fit, data_digest
 from common.run.experiment import RunConfig
 from common.run.images import flat, image_proxy_data, observed_env, render_demos
@@ -336,7 +337,8 @@ def run_results(cfg: RunConfig, env: Env, logs: Sequence[IterationLog], wall_s: 
                 command: str, mode: str) -> RunResults:
     """The results of the target's iterations ``logs`` on ``env`` (``mode``: how it ran);
     with ``keep_solved_from``, ``kept_solved`` lists each [iteration (1-based), condition] sent
-    back to its solved policy."""
+    back to its solved policy; an image run's ``frames`` says how its frames were drawn (size,
+    camera, the GL strings of :func:`common.envs.render.gl_info`)."""
     results = RunResults(
         experiment=cfg.experiment, method=cfg.method, alignment=cfg.alignment, seed=cfg.seed,
         success_rate=[lg.success_rate for lg in logs],
@@ -346,6 +348,9 @@ def run_results(cfg: RunConfig, env: Env, logs: Sequence[IterationLog], wall_s: 
                                 "embedding_members": cfg.members,
                                 "velocity_weight": cfg.velocities,
                                 "cca_dim": cfg.canonical_directions})
+    if cfg.frame_size is not None:   # pixels, so every result seen through them, depend on it
+        results.extra["frames"] = {"size": list(cfg.frame_size), "camera": WORKSPACE_CAMERA,
+                                   **gl_info()}
     if cfg.keep_solved_from is not None:
         results.extra["kept_solved"] = [[lg.iteration + 1, m] for lg in logs
                                         for m in lg.kept_solved]

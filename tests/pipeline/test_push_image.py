@@ -65,8 +65,9 @@ def test_the_embedding_sees_frames_and_the_target_their_points(cache, tmp_path):
         - sparse.lxx[0, env.feature_slice, env.feature_slice][0, 0]
     np.testing.assert_allclose(transfer.l - sparse.l, 0.5 * weight * (points ** 2).sum(1))
     np.testing.assert_allclose((transfer.lx - sparse.lx)[:, env.feature_slice], weight * points)
-    quality = json.loads((tmp_path / "results.json").read_text())["extra"]["embedding_quality"]
-    assert -10 < quality["ee_r2_source"] <= 1
+    extra = json.loads((tmp_path / "results.json").read_text())["extra"]
+    assert -10 < extra["embedding_quality"]["ee_r2_source"] <= 1
+    assert extra["frames"]["size"] == [8, 8] and extra["frames"]["renderer"]
 
 
 @pytest.mark.slow
