@@ -8,6 +8,7 @@ image embedding's checks (probe R², paired/unpaired feature distance) per seed.
 
 from __future__ import annotations
 
+import argparse
 import json
 from collections import defaultdict
 from pathlib import Path
@@ -82,5 +83,6 @@ def test() -> None:
 
 
 if __name__ == "__main__":
+    argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()
     tuning()
     test()
