@@ -12,6 +12,7 @@ import shlex
 import sys
 from pathlib import Path
 
+from common.embedding.images import IMAGE_METHODS
 from common.evaluation.execute import run_sweep
 from common.evaluation.parallel import WORKER_FLAG, run_parallel, seed_groups
 from common.evaluation.plan import DEFAULT_SEEDS, SweepConfig, plan_runs
@@ -38,8 +39,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                                             "methods × alignments × seeds, then its report.")
     what = p.add_argument_group("what to run")
     what.add_argument("--experiment", choices=EXPERIMENT_CHOICES, required=True)
-    what.add_argument("--methods", nargs="+", choices=METHOD_CHOICES, default=list(METHODS),
-                      help="default: every built-in method; a plugin's may be named too")
+    what.add_argument("--methods", nargs="+", choices=METHOD_CHOICES, default=None,
+                      help="default: every built-in method (of an image experiment: those that "
+                           "fit on frames, and shaped); a plugin's may be named too")
     what.add_argument("--alignments", nargs="+", choices=ALIGNMENTS, default=list(ALIGNMENTS))
     what.add_argument("--ablation", action="store_true",
                       help="also train ifs on each single proxy task (button)")
@@ -74,8 +76,15 @@ def sweep_from_args(ns: argparse.Namespace) -> SweepConfig:
     base = RunConfig(experiment=ns.experiment, iterations=ns.iterations,
                      plugins=tuple(ns.plugins), cache=ns.cache, **shared)
     out = ns.out or Path("docs/results") / ns.experiment
-    return SweepConfig(ns.experiment, tuple(ns.methods), tuple(ns.alignments), ns.ablation,
-                       tuple(ns.seeds), out, base)
+    return SweepConfig(ns.experiment, tuple(ns.methods or default_methods(base)),
+                       tuple(ns.alignments), ns.ablation, tuple(ns.seeds), out, base)
+
+
+def default_methods(base: RunConfig) -> tuple[str, ...]:
+    """Every built-in method; for an image experiment those that fit on frames, and shaped."""
+    if base.frame_size is None:
+        return METHODS
+    return (*IMAGE_METHODS, "shaped")
 
 
 def _say(message: str) -> None:
