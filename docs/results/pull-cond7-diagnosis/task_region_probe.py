@@ -54,7 +54,7 @@ from common.run.pipeline import (  # noqa: E402
     source_test_skill,
 )
 from common.run.skills import Skill, heldout_rollouts, learn_skill  # noqa: E402
-from common.run.views.embedding_quality import _demo_ee, _demo_states, embedding_quality  # noqa: E402
+from common.run.views.embedding_quality import _demo_ee, _demo_inputs, embedding_quality  # noqa: E402
 
 SWING = 40  # steps of the shaped cost's via-point window (0.4 of T = 100)
 MATCH = 0.02  # m: end effectors this close count as the same place
@@ -107,7 +107,7 @@ def reach_matched_ratio(emb, source: Skill, target: Skill, seed: int) -> float:
 
 def reach_probe_data(emb, reach: Skill) -> tuple[np.ndarray, np.ndarray]:
     """What the probe is fitted on: f's features of the source's reach demos, and their hands."""
-    return emb.f(_demo_states(reach)), _demo_ee(reach)
+    return emb.f(_demo_inputs(reach, None)), _demo_ee(reach)
 
 
 def pull_paths(cfg: RunConfig, cache: Path) -> tuple[Skill, Skill]:

@@ -47,7 +47,7 @@ from task_region_probe import (  # noqa: E402  (the script beside this one)
 from common.run.experiment import RunConfig  # noqa: E402
 from common.run.pipeline import agent_states, learn_embedding, proxy_data, proxy_skills  # noqa: E402
 from common.run.skills import heldout_rollouts  # noqa: E402
-from common.run.views.embedding_quality import _agent, _demo_states, _ee  # noqa: E402
+from common.run.views.embedding_quality import _agent, _demo_inputs, _ee  # noqa: E402
 
 EDITS = ("base", "vel_swap", "vel_zero")
 
@@ -101,7 +101,7 @@ def _figures(prefix: str, apply, reach: ReachStates, fit, states: np.ndarray,
 def _heldout(skill, n: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """Agent states and hands of ``n`` held-out reach episodes per condition, stacked."""
     trajs = heldout_rollouts(skill, n)
-    return (np.concatenate(list(_agent(trajs, skill).values())),
+    return (np.concatenate(list(_agent(trajs, skill, None).values())),
             np.concatenate(list(_ee(trajs).values())))
 
 
@@ -120,8 +120,8 @@ def seed_rows(seed: int, cache: Path, positions_only: bool = False) -> list[dict
     learn = _positions_only_fit() if positions_only else learn_embedding
     emb = learn(cfg, proxy_data(cfg, source, target)).embedding
     fit = reach_probe_data(emb, source["reach"])
-    reach_s = ReachStates(_demo_states(source["reach"]))
-    reach_t = ReachStates(_demo_states(target["reach"]))
+    reach_s = ReachStates(_demo_inputs(source["reach"], None))
+    reach_t = ReachStates(_demo_inputs(target["reach"], None))
     control = {**_figures("reach_f_", emb.f, reach_s, fit, *_heldout(source["reach"])),
                **_figures("reach_g_", emb.g, reach_t, fit, *_heldout(target["reach"]))}
     src, tendon = pull_paths(cfg, cache)

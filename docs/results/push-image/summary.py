@@ -50,7 +50,8 @@ def tuning() -> None:
 
 
 def test() -> None:
-    tables = [HERE / "runs.jsonl", HERE / "state-reference" / "runs.jsonl"]
+    tables = [HERE / "runs.jsonl", HERE / "state-reference" / "runs.jsonl",
+              HERE / "dtw" / "runs.jsonl"]
     by_curve = {}
     for path in tables:
         if path.is_file():
