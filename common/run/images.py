@@ -73,6 +73,9 @@ def featurizer(emb: Embedding) -> Featurize:
     return featurize
 
 
-def observed_env(env: Env, emb: Embedding, size: Size) -> ObservedEnv:
-    """``env`` whose state carries g's features of the frame of each step."""
-    return ObservedEnv(env, featurizer(emb), emb.feature_dim, size, WORKSPACE_CAMERA)
+def observed_env(env: Env, emb: Embedding, size: Size, featurize: Featurize | None = None
+                 ) -> ObservedEnv:
+    """``env`` whose state carries g's features of the frame of each step (``featurize``: a
+    late-bound g of ``emb``'s feature size instead, as the target service's)."""
+    return ObservedEnv(env, featurize or featurizer(emb), emb.feature_dim, size,
+                       WORKSPACE_CAMERA)

@@ -217,13 +217,11 @@ def target_costs(cfg: RunConfig, env: Env, emb: Embedding | None,
     weight = cfg.alpha_schedule.at(iteration)
     if cfg.transfer_scale == "unit":
         weight /= feature_spread(fbars)
-    if isinstance(env, ObservedEnv):   # the features are state: ½ w‖x̃[features] − f̄‖²
-        return {m: SumCost([env.cost("sparse", m),
-                            feature_cost(fbars[m], env.feature_slice, weight)])
-                for m in env.test_conditions}
-    return {m: SumCost([env.cost("sparse", m),
-                        transfer_cost(emb, fbars[m], env.agent_slice, weight)])
-            for m in env.test_conditions}
+    def transfer(m: int) -> Cost:
+        if isinstance(env, ObservedEnv):   # the features are state: ½ w‖x̃[features] − f̄‖²
+            return feature_cost(fbars[m], env.feature_slice, weight)
+        return transfer_cost(emb, fbars[m], env.agent_slice, weight)
+    return {m: SumCost([env.cost("sparse", m), transfer(m)]) for m in env.test_conditions}
 
 
 def has_transfer(cfg: RunConfig, emb: Embedding | None,

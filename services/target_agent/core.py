@@ -28,9 +28,8 @@ from common.costs import Cost
 from common.embedding import Embedding
 from common.envs.env import Env
 from common.envs.observed import ObservedEnv
-from common.envs.render import WORKSPACE_CAMERA
 from common.run.experiment import RunConfig
-from common.run.images import featurizer, flat
+from common.run.images import featurizer, flat, observed_env
 from common.run.pipeline import TargetCosts, demo_feature_targets, target_optimizer
 from common.run.skills import Skill
 from common.trajopt.algorithm import ILQG
@@ -212,9 +211,8 @@ class TargetCore:
         env = self.cfg.make_env(self.robot, self.cfg.spec.test_task)
         if self.cfg.frame_size is None or not self.cfg.uses_embedding:
             return env
-        emb = self._featurizing()
-        return ObservedEnv(env, lambda frames: featurizer(self._featurizing())(frames),
-                           emb.feature_dim, self.cfg.frame_size, WORKSPACE_CAMERA)
+        return observed_env(env, self._featurizing(), self.cfg.frame_size,
+                            lambda frames: featurizer(self._featurizing())(frames))
 
     def _featurizing(self) -> Embedding:
         """The embedding whose g the image env applies: the used one, else the held one."""

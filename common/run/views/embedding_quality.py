@@ -18,7 +18,7 @@ import numpy as np
 
 from common.embedding import Embedding
 from common.embedding.diagnostics import alignment_report, feature_spread, ridge_probe
-from common.envs import make_env
+from common.envs import Env, make_env
 from common.envs.render import WORKSPACE_CAMERA
 from common.run.images import flat
 from common.run.skills import Skill, heldout_rollouts
@@ -50,18 +50,22 @@ Size = tuple[int, int] | None
 """An image experiment's frame ``(height, width)``; None: the embedding sees agent states."""
 
 
-def embedding_input(skill: Skill, X: np.ndarray, condition: int, size: Size) -> np.ndarray:
-    """What the embedding sees of a skill's full states ``[N, dX]`` in ``condition``: their
+def embedding_input(env: Env, X: np.ndarray, condition: int, size: Size) -> np.ndarray:
+    """What the embedding sees of full states ``[N, dX]`` of ``env`` in ``condition``: their
     agent part, or their frames (flattened) rendered by the workspace camera."""
-    env = make_env(skill.spec.robot, skill.spec.task, T=skill.spec.T)
     if size is None:
         return X[:, env.agent_slice]
     return flat(env.render_states(X, condition, size[1], size[0], WORKSPACE_CAMERA))
 
 
+def _skill_env(skill: Skill) -> Env:
+    return make_env(skill.spec.robot, skill.spec.task, T=skill.spec.T)
+
+
 def _agent(trajs: Mapping[int, list[Trajectory]], skill: Skill, size: Size
            ) -> dict[tuple, np.ndarray]:
-    return {(m, n): embedding_input(skill, tr.X, m, size) for m, ts in trajs.items()
+    env = _skill_env(skill)
+    return {(m, n): embedding_input(env, tr.X, m, size) for m, ts in trajs.items()
             for n, tr in enumerate(ts)}
 
 
@@ -117,8 +121,9 @@ def embedding_quality(emb: Embedding, source: Mapping[str, Skill], target: Mappi
 
 def _demo_inputs(skill: Skill, size: Size) -> np.ndarray:
     """What the embedding sees of every demo, stacked ``[N·T, d]``."""
-    return np.concatenate([embedding_input(skill, skill.X[m].reshape(-1, skill.X[m].shape[-1]),
-                                           m, size) for m in skill.spec.conditions])
+    env = _skill_env(skill)
+    return np.concatenate([embedding_input(env, skill.X[m].reshape(-1, env.dX), m, size)
+                           for m in skill.spec.conditions])
 
 
 def _demo_ee(skill: Skill) -> np.ndarray:
